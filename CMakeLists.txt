@@ -1,0 +1,59 @@
+cmake_minimum_required(VERSION 3.22)
+project(foeground VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(FOEGROUND_BUILD_TESTS "Build the GoogleTest unit tests" ON)
+option(FOEGROUND_BUILD_BENCH "Build the Google Benchmark microbenchmarks" ON)
+
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video videoio calib3d features2d)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_library(foeground)
+add_library(foeground::foeground ALIAS foeground)
+target_include_directories(foeground PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>
+  ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(foeground PUBLIC ${OpenCV_LIBS} Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_compile_options(foeground PRIVATE -Wall -Wextra -Wpedantic)
+target_compile_definitions(foeground PUBLIC FOEGROUND_VERSION="${PROJECT_VERSION}")
+
+if(FOEGROUND_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
+# foeground_test(NAME SOURCES...): one GoogleTest executable per *_test.cc, registered with ctest.
+function(foeground_test name)
+  if(FOEGROUND_BUILD_TESTS)
+    add_executable(${name} ${ARGN})
+    target_link_libraries(${name} PRIVATE foeground GTest::gtest GTest::gtest_main)
+    target_compile_definitions(${name} PRIVATE
+      FOEGROUND_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      FOEGROUND_BINARY_DIR="${PROJECT_BINARY_DIR}")
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endif()
+endfunction()
+
+# Modules in dependency order (docs/architecture.md).
+foreach(module core estimators flow geometry detect io synth eval)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/foeground/${module}/CMakeLists.txt)
+    add_subdirectory(src/foeground/${module})
+  endif()
+endforeach()
+
+add_subdirectory(tools)
+if(FOEGROUND_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
+if(FOEGROUND_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/CMakeLists.txt)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,19 @@
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+namespace foeground::tools {
+
+// Thrown by a subcommand for a bad combination of arguments: main() exits with code 2.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Each subcommand lives in its own file and registers itself on the top-level app; its
+// callback does the work and throws on failure (UsageError -> exit 2, anything else -> exit 1).
+
+}  // namespace foeground::tools
