@@ -31,8 +31,8 @@ void Camera::Check() const {
   }
   const size_t n = distortion.size();
   if (!(n == 0 || n == 4 || n == 5 || n == 8 || n == 12 || n == 14)) {
-    fail("distortion_coefficients", "length must be 0, 4, 5, 8, 12 or 14, got " +
-                                        std::to_string(n));
+    fail("distortion_coefficients",
+         "length must be 0, 4, 5, 8, 12 or 14, got " + std::to_string(n));
   }
   for (double d : distortion) {
     if (!std::isfinite(d)) fail("distortion_coefficients", "contains a non-finite value");

@@ -1,0 +1,4 @@
+target_sources(foeground PRIVATE statistics.cc linear_regression.cc foe_estimator.cc)
+foeground_test(estimators_statistics_test statistics_test.cc)
+foeground_test(estimators_linear_regression_test linear_regression_test.cc)
+foeground_test(estimators_foe_estimator_test foe_estimator_test.cc)
