@@ -1,0 +1,2 @@
+target_sources(foeground PRIVATE ground_plane.cc)
+foeground_test(geometry_ground_plane_test ground_plane_test.cc)
