@@ -1,0 +1,2 @@
+target_sources(foeground PRIVATE paper_classifier.cc pipeline.cc)
+foeground_test(detect_paper_classifier_test paper_classifier_test.cc)

@@ -1,0 +1,59 @@
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "foeground/core/camera.h"
+#include "foeground/detect/frame_result.h"
+#include "foeground/detect/paper_classifier.h"
+#include "foeground/flow/feature_tracker.h"
+
+namespace foeground {
+
+enum class DetectionMode {
+  kPaper,  // Diamantas & Alexis as published (detect/paper_classifier.h)
+};
+
+// Parses "paper"; throws std::invalid_argument naming the accepted values otherwise.
+DetectionMode ParseDetectionMode(const std::string& name);
+const char* DetectionModeName(DetectionMode mode);
+
+struct PipelineOptions {
+  DetectionMode mode = DetectionMode::kPaper;
+  FeatureTrackerOptions tracker;
+  PaperClassifierOptions paper;
+
+  void Check() const;
+};
+
+// Frames in, one FrameResult per frame out: tracking, undistortion and classification. No I/O.
+class Pipeline {
+ public:
+  // image_size: size of every frame; camera_height_m / fps: nullopt if unknown (no speed then).
+  // ignore_mask: optional 8-bit mask of image_size, non-zero = ignore (e.g. the hood).
+  Pipeline(const Camera& camera, std::optional<double> camera_height_m, std::optional<double> fps,
+           cv::Size image_size, const PipelineOptions& options, cv::Mat ignore_mask = cv::Mat());
+
+  // Processes the next frame (8-bit BGR or grayscale of image_size). The first frame, and a
+  // frame after Reset(), has no flow: no FOE, empty mask.
+  FrameResult Process(const cv::Mat& frame);
+
+  // Forgets the previous frame (e.g. after a gap in the input).
+  void Reset();
+
+  int next_frame_index() const { return frame_index_; }
+
+ private:
+  PipelineOptions options_;
+  cv::Size size_;
+  FeatureTracker tracker_;
+  PaperClassifier paper_;
+  cv::Mat gray_;
+  int frame_index_ = 0;
+  bool have_previous_ = false;
+};
+
+}  // namespace foeground

@@ -1,0 +1,2 @@
+target_sources(foeground PRIVATE feature_tracker.cc)
+foeground_test(flow_feature_tracker_test feature_tracker_test.cc)

@@ -1,0 +1,190 @@
+#include "foeground/flow/feature_tracker.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+namespace foeground {
+
+void FeatureTrackerOptions::Check() const {
+  auto fail = [](const char* field, const char* why) {
+    throw std::invalid_argument(std::string("FeatureTrackerOptions.") + field + " " + why);
+  };
+  if (max_features < 1) fail("max_features", "must be >= 1");
+  if (grid_cols < 1) fail("grid_cols", "must be >= 1");
+  if (grid_rows < 1) fail("grid_rows", "must be >= 1");
+  if (!(redetect_fraction > 0.0 && redetect_fraction <= 1.0)) {
+    fail("redetect_fraction", "must be in (0, 1]");
+  }
+  if (!(quality_level > 0.0 && quality_level < 1.0)) fail("quality_level", "must be in (0, 1)");
+  if (!(min_distance_px > 0.0)) fail("min_distance_px", "must be > 0");
+  if (block_size < 3 || block_size % 2 == 0) fail("block_size", "must be odd and >= 3");
+  if (!(min_eigenvalue >= 0.0)) fail("min_eigenvalue", "must be >= 0");
+  if (fast_threshold < 1) fail("fast_threshold", "must be >= 1");
+  if (lk_window_px < 5 || lk_window_px % 2 == 0) fail("lk_window_px", "must be odd and >= 5");
+  if (lk_levels < 0) fail("lk_levels", "must be >= 0");
+  if (lk_max_iterations < 1) fail("lk_max_iterations", "must be >= 1");
+  if (!(lk_epsilon > 0.0)) fail("lk_epsilon", "must be > 0");
+  if (!(max_forward_backward_px > 0.0)) fail("max_forward_backward_px", "must be > 0");
+  if (!(max_patch_error > 0.0)) fail("max_patch_error", "must be > 0");
+  if (border_px < 0) fail("border_px", "must be >= 0");
+}
+
+FeatureTracker::FeatureTracker(const FeatureTrackerOptions& options, cv::Mat ignore_mask)
+    : options_(options), ignore_mask_(std::move(ignore_mask)) {
+  options_.Check();
+  if (!ignore_mask_.empty() && ignore_mask_.type() != CV_8UC1) {
+    throw std::invalid_argument("ignore mask must be an 8-bit single-channel image");
+  }
+}
+
+void FeatureTracker::Reset() {
+  prev_pyramid_.clear();
+  pyramid_.clear();
+  points_.clear();
+  ids_.clear();
+  vectors_.clear();
+  size_ = cv::Size();
+}
+
+const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
+  if (gray.empty() || gray.type() != CV_8UC1) {
+    throw std::invalid_argument("FeatureTracker::Track needs a non-empty 8-bit grayscale frame");
+  }
+  if (!ignore_mask_.empty() && ignore_mask_.size() != gray.size()) {
+    throw std::invalid_argument("ignore mask is " + std::to_string(ignore_mask_.cols) + "x" +
+                                std::to_string(ignore_mask_.rows) + " but the frame is " +
+                                std::to_string(gray.cols) + "x" + std::to_string(gray.rows));
+  }
+  if (gray.size() != size_) Reset();
+  size_ = gray.size();
+  vectors_.clear();
+  const cv::Size window(options_.lk_window_px, options_.lk_window_px);
+  std::swap(prev_pyramid_, pyramid_);
+  cv::buildOpticalFlowPyramid(gray, pyramid_, window, options_.lk_levels, true);
+
+  if (!points_.empty() && !prev_pyramid_.empty()) {
+    const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+                                    options_.lk_max_iterations, options_.lk_epsilon);
+    cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid_, points_, forward_, status_fw_, err_fw_,
+                             window, options_.lk_levels, criteria);
+    // Backward pass starts from the forward result; its own estimate of where the point was.
+    backward_ = points_;
+    cv::calcOpticalFlowPyrLK(pyramid_, prev_pyramid_, forward_, backward_, status_bw_, err_bw_,
+                             window, options_.lk_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+    const float max_fb2 =
+        static_cast<float>(options_.max_forward_backward_px * options_.max_forward_backward_px);
+    const float b = static_cast<float>(options_.border_px);
+    const float max_err = static_cast<float>(options_.max_patch_error);
+    size_t kept = 0;
+    for (size_t i = 0; i < points_.size(); ++i) {
+      const cv::Point2f& q = forward_[i];
+      if (!status_fw_[i] || !status_bw_[i]) continue;
+      if (!(err_fw_[i] <= max_err)) continue;
+      const cv::Point2f fb = backward_[i] - points_[i];
+      if (!(fb.dot(fb) <= max_fb2)) continue;  // also rejects NaN
+      if (!(q.x >= b && q.y >= b && q.x < size_.width - b && q.y < size_.height - b)) continue;
+      if (!ignore_mask_.empty() &&
+          ignore_mask_.at<unsigned char>(cvRound(q.y), cvRound(q.x)) != 0) {
+        continue;
+      }
+      FlowVector v;
+      v.track_id = ids_[i];
+      v.p0 = {points_[i].x, points_[i].y};
+      v.p1 = {q.x, q.y};
+      vectors_.push_back(v);
+      points_[kept] = q;
+      ids_[kept] = ids_[i];
+      ++kept;
+    }
+    points_.resize(kept);
+    ids_.resize(kept);
+  }
+  Detect(gray);
+  return vectors_;
+}
+
+void FeatureTracker::Detect(const cv::Mat& gray) {
+  const int cols = options_.grid_cols, rows = options_.grid_rows;
+  const int share = std::max(1, options_.max_features / (cols * rows));
+  const int min_live = std::max(1, static_cast<int>(std::ceil(options_.redetect_fraction * share)));
+  const int cell_w = (size_.width + cols - 1) / cols;
+  const int cell_h = (size_.height + rows - 1) / rows;
+
+  std::vector<int> count(cols * rows, 0);
+  for (const cv::Point2f& p : points_) {
+    const int cx = std::clamp(static_cast<int>(p.x) / cell_w, 0, cols - 1);
+    const int cy = std::clamp(static_cast<int>(p.y) / cell_h, 0, rows - 1);
+    ++count[cy * cols + cx];
+  }
+  bool any = false;
+  for (int c : count) any = any || c < min_live;
+  if (!any) return;
+
+  // Occupancy: where a new feature may go (not near a live track, not ignored, not at the border).
+  occupancy_.create(size_, CV_8UC1);
+  occupancy_.setTo(0);
+  const int b = options_.border_px;
+  if (size_.width > 2 * b && size_.height > 2 * b) {
+    occupancy_(cv::Rect(b, b, size_.width - 2 * b, size_.height - 2 * b)).setTo(255);
+  }
+  if (!ignore_mask_.empty()) occupancy_.setTo(0, ignore_mask_);
+  const int radius = static_cast<int>(std::ceil(options_.min_distance_px));
+  for (const cv::Point2f& p : points_) cv::circle(occupancy_, p, radius, 0, -1);
+
+  std::vector<cv::Point2f> corners;
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat eig;
+  for (int cy = 0; cy < rows; ++cy) {
+    for (int cx = 0; cx < cols; ++cx) {
+      const int have = count[cy * cols + cx];
+      if (have >= min_live) continue;
+      const cv::Rect cell = cv::Rect(cx * cell_w, cy * cell_h, cell_w, cell_h) &
+                            cv::Rect(0, 0, size_.width, size_.height);
+      if (cell.width < 3 || cell.height < 3) continue;
+      const cv::Mat roi = gray(cell);
+      const cv::Mat mask = occupancy_(cell);
+      const int want = share - have;
+      corners.clear();
+      if (options_.detector == FeatureTrackerOptions::Detector::kShiTomasi) {
+        cv::goodFeaturesToTrack(roi, corners, want, options_.quality_level,
+                                options_.min_distance_px, mask, options_.block_size);
+        if (!corners.empty() && options_.min_eigenvalue > 0.0) {
+          // goodFeaturesToTrack's threshold is relative to the best corner of the cell: in a
+          // uniform cell the "best" corner is noise. Enforce an absolute floor.
+          cv::cornerMinEigenVal(roi, eig, options_.block_size, 3);
+          corners.erase(std::remove_if(corners.begin(), corners.end(),
+                                       [&](const cv::Point2f& p) {
+                                         return eig.at<float>(cvRound(p.y), cvRound(p.x)) <
+                                                options_.min_eigenvalue;
+                                       }),
+                        corners.end());
+        }
+      } else {
+        keypoints.clear();
+        cv::FAST(roi, keypoints, options_.fast_threshold, true);
+        std::sort(
+            keypoints.begin(), keypoints.end(),
+            [](const cv::KeyPoint& a, const cv::KeyPoint& c) { return a.response > c.response; });
+        for (const cv::KeyPoint& k : keypoints) {
+          if (static_cast<int>(corners.size()) >= want) break;
+          const cv::Point ip(cvRound(k.pt.x), cvRound(k.pt.y));
+          if (ip.x < 0 || ip.y < 0 || ip.x >= mask.cols || ip.y >= mask.rows) continue;
+          if (!mask.at<unsigned char>(ip)) continue;
+          corners.push_back(k.pt);
+          cv::circle(mask, ip, radius, 0, -1);  // keep min_distance among FAST picks
+        }
+      }
+      for (const cv::Point2f& c : corners) {
+        points_.emplace_back(c.x + cell.x, c.y + cell.y);
+        ids_.push_back(next_id_++);
+      }
+    }
+  }
+}
+
+}  // namespace foeground

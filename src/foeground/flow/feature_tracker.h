@@ -1,0 +1,91 @@
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "foeground/core/types.h"
+
+namespace foeground {
+
+struct FeatureTrackerOptions {
+  // Target number of live tracks over the whole image. >= 1.
+  int max_features = 1500;
+  // Detection grid: the image is split into grid_cols x grid_rows cells and each cell is topped
+  // up to its share of max_features on its own, with a quality threshold relative to the best
+  // corner IN THAT CELL, so that weakly textured road is covered instead of losing every feature
+  // to high-contrast buildings. >= 1 each.
+  int grid_cols = 16;
+  int grid_rows = 9;
+  // Cells are re-detected when their live tracks fall below this fraction of their share.
+  double redetect_fraction = 0.7;
+  // Feature detector: Shi-Tomasi (minimum eigenvalue) or FAST.
+  enum class Detector { kShiTomasi, kFast };
+  Detector detector = Detector::kShiTomasi;
+  // Shi-Tomasi quality level relative to the cell's best corner, (0, 1).
+  double quality_level = 0.01;
+  // Minimum distance between features (also to existing tracks), pixels. > 0.
+  double min_distance_px = 10.0;
+  // Shi-Tomasi block size, pixels (odd, >= 3).
+  int block_size = 5;
+  // Absolute floor on the minimum eigenvalue (of the gradient matrix normalised as OpenCV's
+  // cornerMinEigenVal does) below which a corner is texture-less noise; stops black or uniform
+  // frames from yielding "features". >= 0.
+  double min_eigenvalue = 1e-3;
+  // FAST threshold (intensity levels) when detector = kFast.
+  int fast_threshold = 20;
+  // Pyramidal Lucas-Kanade: window side (pixels, odd >= 5) and pyramid levels (>= 0).
+  int lk_window_px = 21;
+  int lk_levels = 3;
+  int lk_max_iterations = 30;
+  double lk_epsilon = 0.01;
+  // Forward-backward consistency: track t-1 -> t -> t-1 and drop tracks that do not come back
+  // within this many pixels. > 0.
+  double max_forward_backward_px = 1.0;
+  // Appearance check: mean absolute intensity difference between the LK patches in t-1 and t
+  // (OpenCV's LK error, 8-bit levels). Catches consistent-but-wrong matches that the
+  // forward-backward test lets through (e.g. repeated texture). > 0.
+  double max_patch_error = 20.0;
+  // Features closer than this to the image border are not detected or kept, pixels. >= 0.
+  int border_px = 8;
+
+  void Check() const;
+};
+
+// Grid-spread Shi-Tomasi / FAST features tracked frame to frame with pyramidal LK and a
+// forward-backward check. Track ids are stable while a feature is tracked. Pyramids are built
+// once per frame and reused as the "previous" pyramid of the next pair.
+class FeatureTracker {
+ public:
+  // ignore_mask: optional 8-bit image of the frame size, non-zero = never track there (e.g. the
+  // ego vehicle's hood). Empty = track everywhere.
+  explicit FeatureTracker(const FeatureTrackerOptions& options, cv::Mat ignore_mask = cv::Mat());
+
+  // Feeds the next 8-bit grayscale frame. Returns the flow vectors from the previous frame to
+  // this one (empty for the first frame or after Reset()). A frame of another size than the
+  // previous one restarts tracking.
+  const std::vector<FlowVector>& Track(const cv::Mat& gray);
+
+  void Reset();
+  int num_live_tracks() const { return static_cast<int>(points_.size()); }
+
+ private:
+  void Detect(const cv::Mat& gray);
+
+  FeatureTrackerOptions options_;
+  cv::Mat ignore_mask_;
+  std::vector<cv::Mat> prev_pyramid_, pyramid_;
+  cv::Size size_;
+  std::vector<cv::Point2f> points_;  // live tracks' positions in the last frame
+  std::vector<std::int64_t> ids_;    // their ids
+  std::int64_t next_id_ = 0;
+  std::vector<FlowVector> vectors_;
+  // Scratch buffers reused across frames.
+  std::vector<cv::Point2f> forward_, backward_;
+  std::vector<unsigned char> status_fw_, status_bw_;
+  std::vector<float> err_fw_, err_bw_;
+  cv::Mat occupancy_;
+};
+
+}  // namespace foeground

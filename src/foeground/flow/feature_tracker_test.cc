@@ -1,0 +1,115 @@
+#include "foeground/flow/feature_tracker.h"
+
+#include <map>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+namespace foeground {
+namespace {
+
+// Smooth random texture: white noise blurred so LK's brightness-constancy model holds.
+cv::Mat Texture(int w, int h, unsigned seed) {
+  cv::Mat noise(h, w, CV_32F);
+  cv::RNG rng(seed);
+  rng.fill(noise, cv::RNG::UNIFORM, 0.0, 255.0);
+  cv::GaussianBlur(noise, noise, cv::Size(0, 0), 2.0);
+  cv::normalize(noise, noise, 0, 255, cv::NORM_MINMAX);
+  cv::Mat out;
+  noise.convertTo(out, CV_8U);
+  return out;
+}
+
+cv::Mat Shift(const cv::Mat& img, double dx, double dy) {
+  cv::Mat m = (cv::Mat_<double>(2, 3) << 1, 0, dx, 0, 1, dy);
+  cv::Mat out;
+  cv::warpAffine(img, out, m, img.size(), cv::INTER_CUBIC, cv::BORDER_REFLECT);
+  return out;
+}
+
+TEST(FeatureTracker, RecoversSubpixelTranslation) {
+  const cv::Mat a = Texture(640, 360, 1);
+  FeatureTracker tracker{FeatureTrackerOptions()};
+  EXPECT_TRUE(tracker.Track(a).empty());
+  EXPECT_GT(tracker.num_live_tracks(), 300);
+  const std::vector<FlowVector> v = tracker.Track(Shift(a, 2.3, -1.4));
+  ASSERT_GT(v.size(), 300u);
+  // Away from the image border (reflected there), LK on a smooth texture is accurate to a few
+  // hundredths of a pixel; 0.1 px is 4x the typical error.
+  int near = 0;
+  for (const FlowVector& f : v) {
+    near += ((f.p1 - f.p0) - Eigen::Vector2d(2.3, -1.4)).norm() < 0.1;
+  }
+  EXPECT_GT(near, 0.95 * v.size());
+}
+
+TEST(FeatureTracker, TrackIdsPersistAndGridCoversImage) {
+  const cv::Mat a = Texture(640, 360, 2);
+  FeatureTrackerOptions o;
+  o.grid_cols = 8;
+  o.grid_rows = 4;
+  o.max_features = 320;
+  FeatureTracker tracker(o);
+  tracker.Track(a);
+  const auto v1 = tracker.Track(Shift(a, 1.0, 0.5));
+  std::map<std::int64_t, Eigen::Vector2d> end1;
+  for (const auto& f : v1) end1[f.track_id] = f.p1;
+  const auto v2 = tracker.Track(Shift(a, 2.0, 1.0));
+  int continued = 0;
+  for (const auto& f : v2) {
+    auto it = end1.find(f.track_id);
+    if (it != end1.end()) {
+      ++continued;
+      EXPECT_NEAR((it->second - f.p0).norm(), 0.0, 1e-4);  // same feature, same place
+    }
+  }
+  EXPECT_GT(continued, 0.8 * v2.size());
+  // Every grid cell has features.
+  std::vector<int> cells(32, 0);
+  for (const auto& f : v2) {
+    ++cells[std::min(3, static_cast<int>(f.p1.y()) / 90) * 8 +
+            std::min(7, static_cast<int>(f.p1.x()) / 80)];
+  }
+  for (int c : cells) EXPECT_GT(c, 0);
+}
+
+TEST(FeatureTracker, UniformFramesGiveNoFeatures) {
+  FeatureTracker tracker{FeatureTrackerOptions()};
+  const cv::Mat black = cv::Mat::zeros(360, 640, CV_8U);
+  EXPECT_TRUE(tracker.Track(black).empty());
+  EXPECT_EQ(tracker.num_live_tracks(), 0);
+  const cv::Mat grey(360, 640, CV_8U, cv::Scalar(128));
+  EXPECT_TRUE(tracker.Track(grey).empty());
+  EXPECT_EQ(tracker.num_live_tracks(), 0);
+}
+
+TEST(FeatureTracker, IgnoreMaskIsRespected) {
+  const cv::Mat a = Texture(640, 360, 3);
+  cv::Mat ignore = cv::Mat::zeros(360, 640, CV_8U);
+  ignore(cv::Rect(0, 270, 640, 90)).setTo(255);  // a "hood"
+  FeatureTracker tracker(FeatureTrackerOptions(), ignore);
+  tracker.Track(a);
+  const auto v = tracker.Track(Shift(a, 0.0, 3.0));
+  ASSERT_FALSE(v.empty());
+  for (const auto& f : v) {
+    EXPECT_LT(f.p0.y(), 270.0);
+    EXPECT_LT(f.p1.y(), 270.0);
+  }
+}
+
+TEST(FeatureTracker, ForwardBackwardRejectsUntrackable) {
+  // The second frame is unrelated texture: nearly every track must be dropped.
+  FeatureTracker tracker{FeatureTrackerOptions()};
+  tracker.Track(Texture(640, 360, 4));
+  const auto v = tracker.Track(Texture(640, 360, 5));
+  EXPECT_LT(v.size(), 30u);
+}
+
+TEST(FeatureTracker, SizeChangeRestarts) {
+  FeatureTracker tracker{FeatureTrackerOptions()};
+  tracker.Track(Texture(640, 360, 6));
+  EXPECT_TRUE(tracker.Track(Texture(320, 180, 6)).empty());
+}
+
+}  // namespace
+}  // namespace foeground
