@@ -107,10 +107,11 @@ FrameResult PaperClassifier::Classify(const std::vector<FlowVector>& vectors,
   // Uniform sampling of the vectors for the scale (paper Sec. 3), median of ratios.
   std::vector<size_t> candidates;
   std::vector<double> model_flow(n, 0.0);
+  std::vector<bool> below(n, false);
   for (size_t i = 0; i < n; ++i) {
     model_flow[i] = std::max(0.0, rep.model.Predict(p0[i]));
-    if (!rep.foe.inlier[i]) continue;
-    if (rep.model.plane.BelowHorizonPx(camera_, p0[i]) <= 0.0) continue;
+    below[i] = rep.model.plane.BelowHorizonPx(camera_, p0[i]) > 0.0;
+    if (!rep.foe.inlier[i] || !below[i]) continue;
     if (model_flow[i] < options_.min_model_flow_px) continue;
     candidates.push_back(i);
   }
@@ -143,6 +144,7 @@ FrameResult PaperClassifier::Classify(const std::vector<FlowVector>& vectors,
 
   for (size_t i = 0; i < n; ++i) {
     if (result.labels[i] == VectorLabel::kOutlier) continue;
+    if (!below[i] && !options_.classify_above_horizon) continue;
     const double expected = scale * model_flow[i];
     const double observed = (p1[i] - p0[i]).norm();
     const double deviation = std::abs(observed - expected);

@@ -32,6 +32,11 @@ namespace foeground {
 //     outliers keep the label `outlier` (red) as in the paper's figures. Vectors too short for the
 //     FOE still get the magnitude test (a car ahead moving with us has near-zero flow where the
 //     road's is large).
+//  6. Above the horizon there is no road, so the road model predicts nothing there (its linear
+//     extrapolation goes to zero and below). The paper does not say what it does with those
+//     vectors; testing them against an extrapolated road would flag every building and tree.
+//     By default they are not tested (label static: no evidence of motion); set
+//     classify_above_horizon to test them against the extrapolated plane fit anyway.
 // Without a camera height the model's shape is still right (road flow scales as 1/height), so
 // labels are computed with a nominal 1 m and the speed is left unknown; likewise without fps.
 struct PaperClassifierOptions {
@@ -47,6 +52,8 @@ struct PaperClassifierOptions {
   // moving_absolute_px (pixels) and moving_relative x expected. > 0 each.
   double moving_absolute_px = 1.5;
   double moving_relative = 0.6;
+  // Test vectors above the horizon against the extrapolated road model (see 6. above).
+  bool classify_above_horizon = false;
   // Paper-mode mask: discs of this radius (pixels) around moving vectors' end points. >= 1.
   int mask_radius_px = 15;
   // Objects: connected mask regions holding at least this many moving vectors. >= 1.

@@ -1,2 +1,3 @@
-target_sources(foeground PRIVATE calibration.cc)
-    foeground_test(io_calibration_test calibration_test.cc)
+target_sources(foeground PRIVATE calibration.cc frame_source.cc run_writer.cc)
+foeground_test(io_calibration_test calibration_test.cc)
+foeground_test(io_frame_source_test frame_source_test.cc)

@@ -1,0 +1,150 @@
+#include "foeground/io/frame_source.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+
+#include <opencv2/imgcodecs.hpp>
+
+namespace foeground {
+namespace fs = std::filesystem;
+namespace {
+
+bool IsImageFile(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  static const char* const kExt[] = {".png",  ".jpg", ".jpeg", ".bmp", ".tif",
+                                     ".tiff", ".ppm", ".pgm",  ".webp"};
+  return std::any_of(std::begin(kExt), std::end(kExt), [&](const char* e) { return ext == e; });
+}
+
+class ImageListSource : public FrameSource {
+ public:
+  ImageListSource(std::vector<std::string> files, std::string description)
+      : files_(std::move(files)) {
+    description_ = std::move(description);
+  }
+  bool Read(cv::Mat* frame) override {
+    if (next_index_ >= static_cast<int>(files_.size())) return false;
+    const std::string& f = files_[next_index_];
+    *frame = cv::imread(f, cv::IMREAD_COLOR);
+    if (frame->empty()) {
+      error_ = f + ": unreadable image (frame " + std::to_string(next_index_) + ")";
+      return false;
+    }
+    ++next_index_;
+    return true;
+  }
+  std::optional<int> frame_count() const override { return static_cast<int>(files_.size()); }
+
+ private:
+  std::vector<std::string> files_;
+};
+
+class VideoSource : public FrameSource {
+ public:
+  explicit VideoSource(const std::string& path) : path_(path) {
+    description_ = path;
+    capture_.open(path, cv::CAP_FFMPEG);
+    if (!capture_.isOpened()) capture_.open(path, cv::CAP_ANY);
+    if (!capture_.isOpened()) throw std::runtime_error(path + ": cannot open as a video");
+    const double f = capture_.get(cv::CAP_PROP_FPS);
+    if (f > 0.0 && f < 1000.0) fps_ = f;
+    const double n = capture_.get(cv::CAP_PROP_FRAME_COUNT);
+    if (n > 0.0 && n < 1e9) count_ = static_cast<int>(n);
+  }
+  bool Read(cv::Mat* frame) override {
+    if (!capture_.read(*frame) || frame->empty()) {
+      // FFmpeg reports truncation and end-of-file alike; a count known from the container that
+      // was not reached means the file stops early.
+      if (count_ && next_index_ < *count_ - 1) {
+        error_ = path_ + ": video ends or stops decoding at frame " + std::to_string(next_index_) +
+                 " of " + std::to_string(*count_);
+      }
+      return false;
+    }
+    ++next_index_;
+    return true;
+  }
+  std::optional<double> fps() const override { return fps_; }
+  std::optional<int> frame_count() const override { return count_; }
+
+ private:
+  std::string path_;
+  cv::VideoCapture capture_;
+  std::optional<double> fps_;
+  std::optional<int> count_;
+};
+
+std::string FormatPattern(const std::string& pattern, int i) {
+  std::vector<char> buf(pattern.size() + 64);
+  const int n = std::snprintf(buf.data(), buf.size(), pattern.c_str(), i);
+  if (n < 0 || static_cast<size_t>(n) >= buf.size()) {
+    throw std::runtime_error(pattern + ": invalid printf pattern");
+  }
+  return std::string(buf.data(), n);
+}
+
+// Accepts only patterns with exactly one integer conversion (%d, %06d, %5i ...), so that a
+// user's pattern can never make snprintf read arguments that are not there.
+bool IsSafeIntegerPattern(const std::string& p) {
+  int conversions = 0;
+  for (size_t i = 0; i < p.size(); ++i) {
+    if (p[i] != '%') continue;
+    if (i + 1 < p.size() && p[i + 1] == '%') {
+      ++i;
+      continue;
+    }
+    size_t j = i + 1;
+    while (j < p.size() && (std::isdigit(static_cast<unsigned char>(p[j])) || p[j] == '0')) ++j;
+    if (j >= p.size() || (p[j] != 'd' && p[j] != 'i')) return false;
+    ++conversions;
+    i = j;
+  }
+  return conversions == 1;
+}
+
+}  // namespace
+
+std::vector<std::string> ListImages(const std::string& dir) {
+  std::vector<std::string> files;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
+    if (e.is_regular_file() && IsImageFile(e.path())) files.push_back(e.path().string());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+std::unique_ptr<FrameSource> FrameSource::Open(const std::string& input) {
+  if (input.find('%') != std::string::npos) {
+    if (!IsSafeIntegerPattern(input)) {
+      throw std::runtime_error(input + ": a frame pattern needs exactly one %d-style conversion");
+    }
+    int start = 0;
+    if (!fs::exists(FormatPattern(input, 0))) start = 1;
+    std::vector<std::string> files;
+    for (int i = start;; ++i) {
+      std::string f = FormatPattern(input, i);
+      if (!fs::exists(f)) break;
+      files.push_back(std::move(f));
+    }
+    if (files.empty()) throw std::runtime_error(input + ": no frame matches the pattern");
+    return std::make_unique<ImageListSource>(std::move(files), input);
+  }
+  std::error_code ec;
+  if (!fs::exists(input, ec)) throw std::runtime_error(input + ": no such file or directory");
+  if (fs::is_directory(input, ec)) {
+    std::vector<std::string> files = ListImages(input);
+    if (files.empty()) throw std::runtime_error(input + ": directory holds no image files");
+    return std::make_unique<ImageListSource>(std::move(files), input);
+  }
+  if (IsImageFile(input)) {
+    return std::make_unique<ImageListSource>(std::vector<std::string>{input}, input);
+  }
+  return std::make_unique<VideoSource>(input);
+}
+
+}  // namespace foeground

@@ -1,0 +1,103 @@
+#include "foeground/io/frame_source.h"
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+namespace foeground {
+namespace {
+namespace fs = std::filesystem;
+
+class FrameSourceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("foeground_fs_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+            "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  cv::Mat Frame(int i) const {
+    cv::Mat m(48, 64, CV_8UC3, cv::Scalar(i * 10, 0, 0));
+    return m;
+  }
+  fs::path dir_;
+};
+
+TEST_F(FrameSourceTest, DirectoryIsSortedByName) {
+  for (int i : {2, 0, 1})
+    cv::imwrite((dir_ / ("f" + std::to_string(i) + ".png")).string(), Frame(i));
+  std::ofstream(dir_ / "notes.txt") << "not an image";
+  auto src = FrameSource::Open(dir_.string());
+  cv::Mat f;
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(src->Read(&f));
+    EXPECT_EQ(f.at<cv::Vec3b>(0, 0)[0], i * 10);
+  }
+  EXPECT_FALSE(src->Read(&f));
+  EXPECT_TRUE(src->error().empty());
+  EXPECT_EQ(*src->frame_count(), 3);
+}
+
+TEST_F(FrameSourceTest, PrintfPatternFromZeroOrOne) {
+  for (int i = 1; i <= 3; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06d.png", i);
+    cv::imwrite((dir_ / name).string(), Frame(i));
+  }
+  auto src = FrameSource::Open((dir_ / "%06d.png").string());
+  EXPECT_EQ(*src->frame_count(), 3);
+  cv::Mat f;
+  ASSERT_TRUE(src->Read(&f));
+  EXPECT_EQ(f.at<cv::Vec3b>(0, 0)[0], 10);
+  EXPECT_EQ(src->next_index(), 1);
+  EXPECT_THROW(FrameSource::Open((dir_ / "%s.png").string()), std::runtime_error);
+  EXPECT_THROW(FrameSource::Open((dir_ / "%d_%d.png").string()), std::runtime_error);
+}
+
+TEST_F(FrameSourceTest, MissingAndEmptyInputsFailWithThePath) {
+  try {
+    FrameSource::Open((dir_ / "nope.mp4").string());
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("nope.mp4"), std::string::npos);
+  }
+  EXPECT_THROW(FrameSource::Open(dir_.string()), std::runtime_error);  // empty directory
+  std::ofstream(dir_ / "garbage.mp4") << "this is not a video";
+  EXPECT_THROW(FrameSource::Open((dir_ / "garbage.mp4").string()), std::runtime_error);
+}
+
+TEST_F(FrameSourceTest, UnreadableImageStopsWithFrameNumber) {
+  cv::imwrite((dir_ / "a.png").string(), Frame(0));
+  std::ofstream(dir_ / "b.png") << "broken";
+  auto src = FrameSource::Open(dir_.string());
+  cv::Mat f;
+  EXPECT_TRUE(src->Read(&f));
+  EXPECT_FALSE(src->Read(&f));
+  EXPECT_NE(src->error().find("frame 1"), std::string::npos);
+}
+
+TEST_F(FrameSourceTest, VideoRoundTrip) {
+  const std::string path = (dir_ / "v.mp4").string();
+  {
+    cv::VideoWriter w(path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 12.0,
+                      cv::Size(64, 48));
+    ASSERT_TRUE(w.isOpened());
+    for (int i = 0; i < 5; ++i) w.write(Frame(i * 5));
+  }
+  auto src = FrameSource::Open(path);
+  ASSERT_TRUE(src->fps().has_value());
+  EXPECT_NEAR(*src->fps(), 12.0, 1e-6);
+  cv::Mat f;
+  int n = 0;
+  while (src->Read(&f)) ++n;
+  EXPECT_EQ(n, 5);
+  EXPECT_TRUE(src->error().empty());
+}
+
+}  // namespace
+}  // namespace foeground

@@ -1,0 +1,206 @@
+#include "foeground/io/run_writer.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace foeground {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr const char* kFramesTmp = "frames.jsonl.tmp";
+constexpr const char* kVectorsTmp = "vectors.csv.tmp";
+// OpenCV picks the container from the extension, so the temporary name must end in .mp4.
+constexpr const char* kVideoTmp = "overlay.tmp.mp4";
+
+// Rounds to 1/1000 (pixels, km/h): outputs stay readable and diffs stable.
+double Round3(double v) { return std::round(v * 1000.0) / 1000.0; }
+
+nlohmann::json NumberOrNull(const std::optional<double>& v) {
+  if (!v || !std::isfinite(*v)) return nullptr;
+  return Round3(*v);
+}
+
+void RenameInto(const std::string& from, const std::string& to) {
+  std::error_code ec;
+  fs::rename(from, to, ec);
+  if (ec)
+    throw std::runtime_error(to + ": cannot move the finished file into place: " + ec.message());
+}
+
+}  // namespace
+
+void RunWriterOptions::Check() const {
+  if (!(video_fps > 0.0) || !std::isfinite(video_fps)) {
+    throw std::invalid_argument("RunWriterOptions.video_fps must be > 0");
+  }
+}
+
+nlohmann::json FrameResultToJson(const FrameResult& r, const std::string& mode) {
+  nlohmann::json j;
+  j["frame"] = r.frame_index;
+  if (r.foe && r.foe->allFinite()) {
+    j["foe"] = {Round3(r.foe->x()), Round3(r.foe->y())};
+  } else {
+    j["foe"] = nullptr;
+  }
+  j["speed_kmh"] = NumberOrNull(r.speed_kmh);
+  j["n_vectors"] = static_cast<int>(r.vectors.size());
+  j["n_static"] = r.Count(VectorLabel::kStatic);
+  j["n_moving"] = r.Count(VectorLabel::kMoving);
+  j["n_outlier"] = r.Count(VectorLabel::kOutlier);
+  nlohmann::json objects = nlohmann::json::array();
+  for (const DetectedObject& o : r.objects) {
+    nlohmann::json oj;
+    oj["box"] = {o.box.x, o.box.y, o.box.width, o.box.height};
+    if (o.id >= 0) oj["id"] = o.id;
+    oj["n_vectors"] = o.num_vectors;
+    objects.push_back(oj);
+  }
+  j["objects"] = objects;
+  j["contracting"] = r.contracting;
+  j["flow_scale"] = NumberOrNull(r.flow_scale);
+  j["mode"] = mode;
+  if (!r.note.empty()) j["note"] = r.note;
+  return j;
+}
+
+void DrawOverlay(const FrameResult& r, cv::Mat* image) {
+  static const cv::Scalar kColour[] = {
+      cv::Scalar(0, 200, 0),  // static: green
+      cv::Scalar(255, 0, 0),  // moving: blue
+      cv::Scalar(0, 0, 255),  // outlier: red
+  };
+  const int thickness = std::max(1, image->cols / 640);
+  for (size_t i = 0; i < r.vectors.size(); ++i) {
+    const cv::Scalar& c = kColour[static_cast<int>(r.labels[i])];
+    const cv::Point2d a(r.vectors[i].p0.x(), r.vectors[i].p0.y());
+    const cv::Point2d b(r.vectors[i].p1.x(), r.vectors[i].p1.y());
+    cv::line(*image, a, b, c, thickness, cv::LINE_AA);
+    cv::circle(*image, b, thickness + 1, c, cv::FILLED, cv::LINE_AA);
+  }
+  for (const DetectedObject& o : r.objects) {
+    cv::rectangle(*image, o.box, cv::Scalar(255, 128, 0), thickness, cv::LINE_AA);
+  }
+  if (r.foe) {
+    const cv::Point2d f(r.foe->x(), r.foe->y());
+    const int s = 12 * thickness;
+    cv::line(*image, f - cv::Point2d(s, 0), f + cv::Point2d(s, 0), cv::Scalar(0, 255, 255),
+             thickness + 1, cv::LINE_AA);
+    cv::line(*image, f - cv::Point2d(0, s), f + cv::Point2d(0, s), cv::Scalar(0, 255, 255),
+             thickness + 1, cv::LINE_AA);
+  }
+  char text[128];
+  if (r.speed_kmh) {
+    std::snprintf(text, sizeof(text), "frame %d  speed %.1f km/h%s", r.frame_index, *r.speed_kmh,
+                  r.contracting ? " (reverse)" : "");
+  } else {
+    std::snprintf(text, sizeof(text), "frame %d  speed n/a", r.frame_index);
+  }
+  const double scale = 0.6 * thickness;
+  cv::putText(*image, text, {10, 30 * thickness}, cv::FONT_HERSHEY_SIMPLEX, scale,
+              cv::Scalar(0, 0, 0), 3 * thickness, cv::LINE_AA);
+  cv::putText(*image, text, {10, 30 * thickness}, cv::FONT_HERSHEY_SIMPLEX, scale,
+              cv::Scalar(255, 255, 255), thickness, cv::LINE_AA);
+}
+
+RunWriter::RunWriter(const std::string& out_dir, cv::Size frame_size,
+                     const RunWriterOptions& options)
+    : dir_(out_dir), size_(frame_size), options_(options) {
+  options_.Check();
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (ec || !fs::is_directory(dir_)) {
+    throw std::runtime_error(dir_ + ": cannot create output directory" +
+                             (ec ? ": " + ec.message() : std::string()));
+  }
+  if (options_.write_overlay_png) {
+    fs::create_directories(Path("overlay"), ec);
+    if (ec) throw std::runtime_error(Path("overlay") + ": cannot create: " + ec.message());
+  }
+  if (options_.write_masks) {
+    fs::create_directories(Path("masks"), ec);
+    if (ec) throw std::runtime_error(Path("masks") + ": cannot create: " + ec.message());
+  }
+  frames_.open(Path(kFramesTmp), std::ios::trunc);
+  vectors_.open(Path(kVectorsTmp), std::ios::trunc);
+  if (!frames_ || !vectors_) throw std::runtime_error(dir_ + ": output directory is not writable");
+  vectors_ << "frame,track_id,x0,y0,x1,y1,label\n";
+  if (options_.write_video) {
+    video_.open(Path(kVideoTmp), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'),
+                options_.video_fps, size_, true);
+    if (!video_.isOpened())
+      throw std::runtime_error(Path("overlay.mp4") + ": cannot open the video encoder");
+  }
+}
+
+RunWriter::~RunWriter() {
+  if (finished_) return;
+  // Abandoned (an exception unwound past us): remove the temporaries, never rename them.
+  frames_.close();
+  vectors_.close();
+  video_.release();
+  std::error_code ec;
+  fs::remove(Path(kFramesTmp), ec);
+  fs::remove(Path(kVectorsTmp), ec);
+  fs::remove(Path(kVideoTmp), ec);
+}
+
+std::string RunWriter::Path(const std::string& name) const {
+  return (fs::path(dir_) / name).string();
+}
+
+void RunWriter::Write(const cv::Mat& frame, const FrameResult& r) {
+  if (r.frame_index > 0) frames_ << FrameResultToJson(r, options_.mode).dump() << '\n';
+  char buf[160];
+  for (size_t i = 0; i < r.vectors.size(); ++i) {
+    const FlowVector& v = r.vectors[i];
+    std::snprintf(buf, sizeof(buf), "%d,%lld,%.3f,%.3f,%.3f,%.3f,%s\n", r.frame_index,
+                  static_cast<long long>(v.track_id), v.p0.x(), v.p0.y(), v.p1.x(), v.p1.y(),
+                  LabelName(r.labels[i]));
+    vectors_ << buf;
+  }
+  if (!frames_ || !vectors_) throw std::runtime_error(dir_ + ": write failed (disk full?)");
+  if (options_.write_masks) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06d", r.frame_index);
+    const std::string tmp = Path(std::string("masks/") + name + ".tmp.png");
+    const cv::Mat mask = r.mask.empty() ? cv::Mat::zeros(size_, CV_8UC1) : r.mask;
+    if (!cv::imwrite(tmp, mask)) throw std::runtime_error(tmp + ": cannot write mask");
+    RenameInto(tmp, Path(std::string("masks/") + name + ".png"));
+  }
+  if (options_.write_video || options_.write_overlay_png) {
+    if (frame.channels() == 1) {
+      cv::cvtColor(frame, canvas_, cv::COLOR_GRAY2BGR);
+    } else {
+      frame.copyTo(canvas_);
+    }
+    DrawOverlay(r, &canvas_);
+    if (options_.write_video) video_.write(canvas_);
+    if (options_.write_overlay_png) {
+      char name[40];
+      std::snprintf(name, sizeof(name), "overlay/%06d", r.frame_index);
+      const std::string tmp = Path(std::string(name) + ".tmp.png");
+      if (!cv::imwrite(tmp, canvas_)) throw std::runtime_error(tmp + ": cannot write overlay");
+      RenameInto(tmp, Path(std::string(name) + ".png"));
+    }
+  }
+}
+
+void RunWriter::Finish() {
+  if (finished_) return;
+  frames_.close();
+  vectors_.close();
+  if (frames_.fail() || vectors_.fail()) throw std::runtime_error(dir_ + ": write failed");
+  if (options_.write_video) video_.release();
+  RenameInto(Path(kFramesTmp), Path("frames.jsonl"));
+  RenameInto(Path(kVectorsTmp), Path("vectors.csv"));
+  if (options_.write_video) RenameInto(Path(kVideoTmp), Path("overlay.mp4"));
+  finished_ = true;
+}
+
+}  // namespace foeground
