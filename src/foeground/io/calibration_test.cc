@@ -570,3 +570,25 @@ TEST(SaveOpenCvCalibration, RefusesInvalidCamera) {
 
 }  // namespace
 }  // namespace foeground
+
+namespace foeground {
+namespace {
+
+// The calibration shipped in the repository (docs/calibrate.md) must stay loadable.
+TEST(LoadCalibration, ShippedUdacityCalibrationLoads) {
+  const std::string path = std::string(FOEGROUND_SOURCE_DIR) + "/data/udacity-highway/calib.yaml";
+  const LoadedCalibration c = LoadCalibration(path);
+  EXPECT_EQ(c.format, CalibrationFormat::kOpenCv);
+  EXPECT_EQ(c.camera.width, 1280);
+  EXPECT_EQ(c.camera.height, 720);
+  EXPECT_NEAR(c.camera.fx(), 1160.0, 20.0);
+  EXPECT_NEAR(c.camera.fy(), 1155.0, 20.0);
+  EXPECT_EQ(c.camera.distortion.size(), 5u);
+  EXPECT_LT(c.camera.distortion[0], 0.0);  // barrel distortion
+  ASSERT_TRUE(c.camera.camera_height_m && c.camera.fps);
+  EXPECT_DOUBLE_EQ(*c.camera.camera_height_m, 1.4);
+  EXPECT_DOUBLE_EQ(*c.camera.fps, 25.0);
+}
+
+}  // namespace
+}  // namespace foeground
