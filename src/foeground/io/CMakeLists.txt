@@ -1,3 +1,5 @@
-target_sources(foeground PRIVATE calibration.cc frame_source.cc run_writer.cc)
+target_sources(foeground PRIVATE calibration.cc chessboard_calibration.cc frame_source.cc
+                                 run_writer.cc)
 foeground_test(io_calibration_test calibration_test.cc)
+foeground_test(io_chessboard_calibration_test chessboard_calibration_test.cc)
 foeground_test(io_frame_source_test frame_source_test.cc)
