@@ -31,12 +31,38 @@ struct RunArgs {
   std::string mode = "paper";
   std::string out;
   bool no_video = false;
+  bool overwrite = false;
   bool overlay_png = false;
   std::string ignore_mask;
   int max_frames = 0;
 };
 
+// Refuses to mix a new run with an old one: an output directory that already holds results needs
+// --overwrite, which removes exactly the files a run writes (nothing else in the directory).
+void PrepareOutputDirectory(const std::string& out, bool overwrite) {
+  namespace fs = std::filesystem;
+  static const char* const kOutputs[] = {"frames.jsonl", "vectors.csv", "overlay.mp4", "masks",
+                                         "overlay"};
+  std::error_code ec;
+  if (!fs::exists(out, ec)) return;
+  if (!fs::is_directory(out, ec)) throw UsageError(out + ": exists and is not a directory");
+  bool has_results = false;
+  for (const char* name : kOutputs) has_results = has_results || fs::exists(fs::path(out) / name);
+  if (!has_results) return;
+  if (!overwrite) throw UsageError(out + ": already holds results (use --overwrite)");
+  for (const char* name : kOutputs) {
+    fs::remove_all(fs::path(out) / name, ec);
+    if (ec)
+      throw std::runtime_error((fs::path(out) / name).string() +
+                               ": cannot remove: " + ec.message());
+  }
+}
+
 void Run(const RunArgs& args) {
+  // Argument errors first (exit 2), before any file is touched.
+  PipelineOptions options;
+  options.mode = ParseDetectionMode(args.mode);
+  PrepareOutputDirectory(args.out, args.overwrite);
   std::unique_ptr<FrameSource> source = FrameSource::Open(args.input);
   cv::Mat frame;
   if (!source->Read(&frame)) {
@@ -44,9 +70,6 @@ void Run(const RunArgs& args) {
                                                      : source->error());
   }
   const cv::Size size = frame.size();
-
-  PipelineOptions options;
-  options.mode = ParseDetectionMode(args.mode);
 
   Camera camera;
   if (!args.calib.empty()) {
@@ -146,6 +169,7 @@ void RegisterRun(CLI::App& app) {
   cmd->add_option("--fps", args->fps, "Frame rate, frames/s (overrides file and video)");
   cmd->add_option("--mode", args->mode, "Detection mode: paper")->capture_default_str();
   cmd->add_option("--out", args->out, "Output directory")->required();
+  cmd->add_flag("--overwrite", args->overwrite, "Replace the results already in --out");
   cmd->add_flag("--no-video", args->no_video, "Do not write overlay.mp4");
   cmd->add_flag("--overlay-png", args->overlay_png, "Also write overlay/%06d.png per frame");
   cmd->add_option("--ignore-mask", args->ignore_mask,

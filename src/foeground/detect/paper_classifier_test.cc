@@ -122,15 +122,18 @@ TEST(PaperClassifier, FoeSpeedAndLeadCarOnSyntheticRoad) {
 
 TEST(PaperClassifier, SpeedScalesWithTrueSpeed) {
   // Doubling the true speed must double the estimate, up to the perspective term the paper
-  // ignores (flow grows as step / (Z - step), a few per cent more than linear here).
+  // ignores: flow grows as step / (Z - step), so doubling the step s multiplies a road point's
+  // flow by 2 (Z - s) / (Z - 2 s), between 2 (Z -> inf) and its value at the nearest road
+  // point of the scene (Z = 4 m).
   const Scene slow(0.0, 2, 30.0), fast(0.0, 2, 60.0);
   const PaperClassifier c(slow.camera, slow.height, slow.fps, {1280, 720},
                           PaperClassifierOptions());
   const FrameResult a = c.Classify(slow.vectors), b = c.Classify(fast.vectors);
   ASSERT_TRUE(a.speed_kmh.has_value());
   ASSERT_TRUE(b.speed_kmh.has_value());
-  EXPECT_NEAR(*b.speed_kmh / *a.speed_kmh, 2.0, 0.15);
+  const double s = 30.0 / 3.6 / 20.0, z_min = 4.0;
   EXPECT_GT(*b.speed_kmh / *a.speed_kmh, 2.0);
+  EXPECT_LT(*b.speed_kmh / *a.speed_kmh, 2.0 * (z_min - s) / (z_min - 2.0 * s));
 }
 
 TEST(PaperClassifier, NoHeightMeansNoSpeedButLabels) {

@@ -69,16 +69,18 @@ double FoeLineSystem::ReciprocalCondition() const {
 
 std::vector<double> LeaveOneOutDistances(const std::vector<Eigen::Vector2d>& normals,
                                          const std::vector<double>& offsets,
+                                         const std::vector<double>& weights,
                                          const std::vector<int>& subset,
                                          double min_reciprocal_condition) {
   FoeLineSystem full;
-  for (int i : subset) full.Add(normals[i], offsets[i]);
+  auto w = [&weights](int i) { return weights.empty() ? 1.0 : weights[i]; };
+  for (int i : subset) full.Add(normals[i], offsets[i], w(i));
   std::vector<double> distances(subset.size(), kInf);
   for (size_t k = 0; k < subset.size(); ++k) {
     const int j = subset[k];
     // Rank-1 downdate: C_-j = C - n_j n_j^T, gamma_-j = gamma - b_j n_j.
-    const Eigen::Matrix2d C = full.C - normals[j] * normals[j].transpose();
-    const Eigen::Vector2d g = full.gamma - offsets[j] * normals[j];
+    const Eigen::Matrix2d C = full.C - w(j) * normals[j] * normals[j].transpose();
+    const Eigen::Vector2d g = full.gamma - w(j) * offsets[j] * normals[j];
     Eigen::Vector2d h;
     if (Solve2x2(C, g, min_reciprocal_condition, &h)) {
       distances[k] = std::abs(normals[j].dot(h) - offsets[j]);
@@ -125,10 +127,15 @@ FoeEstimate EstimateFoe(const std::vector<Eigen::Vector2d>& p0,
   // (paper eqs. 1-2 with |alpha| = 1).
   std::vector<Eigen::Vector2d> normals(n, Eigen::Vector2d::Zero());
   std::vector<double> offsets(n, 0.0);
+  std::vector<double> weights(n, 1.0);
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(kInf), hi = -lo;
   for (int i : subset) {
-    const Eigen::Vector2d d = (p1[i] - p0[i]).normalized();
+    const Eigen::Vector2d flow = p1[i] - p0[i];
+    const Eigen::Vector2d d = flow.normalized();
     normals[i] = Eigen::Vector2d(-d.y(), d.x());
+    if (options.weighting == FoeEstimatorOptions::Weighting::kFlowMagnitudeSquared) {
+      weights[i] = flow.squaredNorm();
+    }
     offsets[i] = normals[i].dot(p0[i] - centre);
     lo = lo.cwiseMin(p0[i]);
     hi = hi.cwiseMax(p0[i]);
@@ -136,7 +143,7 @@ FoeEstimate EstimateFoe(const std::vector<Eigen::Vector2d>& p0,
 
   for (int round = 0; round < options.iterations; ++round) {
     const std::vector<double> dist =
-        LeaveOneOutDistances(normals, offsets, subset, options.min_reciprocal_condition);
+        LeaveOneOutDistances(normals, offsets, weights, subset, options.min_reciprocal_condition);
     for (size_t k = 0; k < subset.size(); ++k) est.loo_distance[subset[k]] = dist[k];
     const double threshold = Percentile(dist, options.outlier_percentile);
     std::vector<int> kept;
@@ -150,7 +157,7 @@ FoeEstimate EstimateFoe(const std::vector<Eigen::Vector2d>& p0,
   }
 
   FoeLineSystem system;
-  for (int i : subset) system.Add(normals[i], offsets[i]);
+  for (int i : subset) system.Add(normals[i], offsets[i], weights[i]);
   est.reciprocal_condition = system.ReciprocalCondition();
   Eigen::Vector2d h;
   if (!system.Solve(options.min_reciprocal_condition, &h)) {
@@ -168,7 +175,7 @@ FoeEstimate EstimateFoe(const std::vector<Eigen::Vector2d>& p0,
   for (int i : subset) {
     est.inlier[i] = true;
     const double r = normals[i].dot(h) - offsets[i];
-    sq += r * r;
+    sq += r * r;  // unweighted: a distance in pixels
     // A vector pointing toward the FOE means contraction.
     if ((p1[i] - p0[i]).dot(est.foe - p0[i]) > 0.0) ++toward;
   }

@@ -12,9 +12,13 @@ namespace foeground {
 //
 // Each flow vector with start r and displacement d defines the line through r along d. The
 // paper writes it as alpha^T h = beta with alpha = v - r, v a point on the perpendicular through
-// r (eqs. 1-2), beta = alpha^T r. The paper leaves |alpha| arbitrary; we use the unit normal so
-// that a residual alpha^T h - beta is the Euclidean distance (pixels) from h to the line, and the
-// least-squares problem (eqs. 4-5) minimises the sum of squared point-to-line distances.
+// r (eqs. 1-2), beta = alpha^T r, and does not say how far along the perpendicular v lies. The
+// natural construction, v = r + d rotated by 90 degrees, gives |alpha| = |d|, so eq. 4 minimises
+// sum |d_i|^2 dist(h, line_i)^2: lines of long vectors count more. That is also what the noise
+// calls for: a vector of length m with endpoint noise sigma has direction noise sigma / m, so its
+// line's distance error grows as 1/m. Unit weights (every line equal) are available as an option;
+// on real footage they let the many short, noisy vectors of distant scenery swing the FOE by tens
+// of pixels. Weighted or not, all distances reported are Euclidean (unit normals).
 //
 // Eq. 5 as printed adds a noise term eps_i to C = sum alpha alpha^T; that is a typo (noise does not
 // enter the normal equations) and is ignored.
@@ -28,6 +32,9 @@ namespace foeground {
 // All n leave-one-out systems are rank-1 downdates of the full 2x2 system, so the whole step is
 // O(n), not n re-solves.
 struct FoeEstimatorOptions {
+  // Weight of each line in the least squares: |d|^2 (paper's alpha = rotated flow vector) or 1.
+  enum class Weighting { kFlowMagnitudeSquared, kUnit };
+  Weighting weighting = Weighting::kFlowMagnitudeSquared;
   // Leave-one-out distances above this percentile mark outliers (paper: 90th), in [50, 100].
   double outlier_percentile = 90.0;
   // Rounds of leave-one-out rejection; each round re-runs leave-one-out on the previous round's
@@ -86,11 +93,13 @@ struct FoeLineSystem {
   double ReciprocalCondition() const;
 };
 
-// Leave-one-out distances for lines (normals[i], offsets[i]) restricted to the indices in
-// `subset`: for each j in subset, the distance from line j to the solution of all other lines
-// of the subset. O(|subset|). Singular leave-one-out systems give +inf.
+// Leave-one-out distances for lines (normals[i], offsets[i]) with weights[i] (empty = all 1)
+// restricted to the indices in `subset`: for each j in subset, the distance from line j to the
+// weighted least-squares solution of all other lines of the subset. O(|subset|). Singular
+// leave-one-out systems give +inf.
 std::vector<double> LeaveOneOutDistances(const std::vector<Eigen::Vector2d>& normals,
                                          const std::vector<double>& offsets,
+                                         const std::vector<double>& weights,
                                          const std::vector<int>& subset,
                                          double min_reciprocal_condition);
 

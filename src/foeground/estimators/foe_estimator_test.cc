@@ -4,6 +4,8 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 
 namespace foeground {
 namespace {
@@ -38,12 +40,25 @@ Flow RadialFlow(const Eigen::Vector2d& foe, int n, double k, double sigma, doubl
   return f;
 }
 
-// Standard deviation per axis of the least-squares FOE from m inlier lines: a line through a
-// point at distance D from the FOE with flow k D and endpoint noise sigma misses the FOE by
-// D * (sigma sqrt(2) / (k D)) = sigma sqrt(2) / k (independent of D); with normals spread
-// uniformly, sum n n^T ~ m/2 I, so the FOE covariance is (sigma sqrt(2)/k)^2 * 2/m per axis.
-double FoeSigma(double k, double sigma, int m) {
-  return sigma * std::sqrt(2.0) / k * std::sqrt(2.0 / m);
+// Standard deviation (largest axis) of the weighted least-squares FOE from the inlier lines: a
+// line through a point at distance D from the FOE with flow k D and endpoint noise sigma misses
+// the FOE by sigma sqrt(2) / k (independent of D). With weights w_i the estimate's covariance is
+// the sandwich A^-1 B A^-1, A = sum w n n^T, B = sum w^2 s_l^2 n n^T.
+double FoeSigma(const Flow& f, const FoeEstimate& e, double k, double sigma,
+                FoeEstimatorOptions::Weighting weighting) {
+  const double s_l = sigma * std::sqrt(2.0) / k;
+  Eigen::Matrix2d A = Eigen::Matrix2d::Zero(), B = Eigen::Matrix2d::Zero();
+  for (size_t i = 0; i < f.p0.size(); ++i) {
+    if (!e.inlier[i]) continue;
+    const Eigen::Vector2d d = f.p1[i] - f.p0[i];
+    const Eigen::Vector2d n = Eigen::Vector2d(-d.y(), d.x()).normalized();
+    const double w = weighting == FoeEstimatorOptions::Weighting::kUnit ? 1.0 : d.squaredNorm();
+    A += w * n * n.transpose();
+    B += w * w * s_l * s_l * n * n.transpose();
+  }
+  const Eigen::Matrix2d Ai = A.inverse();
+  const Eigen::Matrix2d cov = Ai * B * Ai;
+  return std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov).eigenvalues().maxCoeff());
 }
 
 TEST(FoeEstimator, ExactRadialFlow) {
@@ -66,16 +81,20 @@ TEST(FoeEstimator, NoisyFlowWithOutliers) {
       FoeEstimatorOptions options;
       // One paper round removes 10%; remove at least the outlier fraction plus one round.
       options.iterations = static_cast<int>(std::ceil(fraction / 0.1)) + 1;
-      const FoeEstimate e = EstimateFoe(f.p0, f.p1, options);
-      ASSERT_TRUE(e.success) << e.failure_reason;
-      const double s = FoeSigma(k, sigma, e.num_inliers);
-      // 5 sigma radial (chi-2 with 2 dof: P(r > 5 sigma) ~ 4e-6).
-      EXPECT_LT((e.foe - foe).norm(), 5.0 * s)
-          << "fraction " << fraction << " seed " << seed << " sigma " << s;
-      int outliers_kept = 0;
-      for (size_t i = 0; i < f.p0.size(); ++i) outliers_kept += e.inlier[i] && f.is_outlier[i];
-      // Random-direction outliers that happen to point near the FOE are harmless; most go.
-      EXPECT_LT(outliers_kept, 0.03 * f.p0.size());
+      for (auto weighting : {FoeEstimatorOptions::Weighting::kFlowMagnitudeSquared,
+                             FoeEstimatorOptions::Weighting::kUnit}) {
+        options.weighting = weighting;
+        const FoeEstimate e = EstimateFoe(f.p0, f.p1, options);
+        ASSERT_TRUE(e.success) << e.failure_reason;
+        const double s = FoeSigma(f, e, k, sigma, weighting);
+        // 5 sigma of the largest axis bounds the radial error (P(r > 5 sigma) < 4e-6).
+        EXPECT_LT((e.foe - foe).norm(), 5.0 * s)
+            << "fraction " << fraction << " seed " << seed << " sigma " << s;
+        int outliers_kept = 0;
+        for (size_t i = 0; i < f.p0.size(); ++i) outliers_kept += e.inlier[i] && f.is_outlier[i];
+        // Random-direction outliers that happen to point near the FOE are harmless; most go.
+        EXPECT_LT(outliers_kept, 0.03 * f.p0.size());
+      }
     }
   }
 }
@@ -92,23 +111,26 @@ TEST(FoeEstimator, PaperSingleRoundTenPercentOutliers) {
 TEST(FoeEstimator, LeaveOneOutEqualsBruteForce) {
   const Flow f = RadialFlow({500, 300}, 300, 0.04, 0.5, 0.2, 7);
   std::vector<Eigen::Vector2d> normals;
-  std::vector<double> offsets;
+  std::vector<double> offsets, weights;
   std::vector<int> subset;
   for (size_t i = 0; i < f.p0.size(); ++i) {
     const Eigen::Vector2d d = (f.p1[i] - f.p0[i]).normalized();
     normals.emplace_back(-d.y(), d.x());
     offsets.push_back(normals.back().dot(f.p0[i]));
+    weights.push_back((f.p1[i] - f.p0[i]).squaredNorm());
     subset.push_back(static_cast<int>(i));
   }
-  const std::vector<double> fast = LeaveOneOutDistances(normals, offsets, subset, 1e-9);
-  for (size_t j = 0; j < subset.size(); ++j) {
-    FoeLineSystem s;
-    for (size_t i = 0; i < subset.size(); ++i) {
-      if (i != j) s.Add(normals[i], offsets[i]);
+  for (const std::vector<double>& w : {std::vector<double>(), weights}) {
+    const std::vector<double> fast = LeaveOneOutDistances(normals, offsets, w, subset, 1e-9);
+    for (size_t j = 0; j < subset.size(); ++j) {
+      FoeLineSystem s;
+      for (size_t i = 0; i < subset.size(); ++i) {
+        if (i != j) s.Add(normals[i], offsets[i], w.empty() ? 1.0 : w[i]);
+      }
+      Eigen::Vector2d h;
+      ASSERT_TRUE(s.Solve(1e-9, &h));
+      EXPECT_NEAR(fast[j], std::abs(normals[j].dot(h) - offsets[j]), 1e-9) << j;
     }
-    Eigen::Vector2d h;
-    ASSERT_TRUE(s.Solve(1e-9, &h));
-    EXPECT_NEAR(fast[j], std::abs(normals[j].dot(h) - offsets[j]), 1e-9) << j;
   }
 }
 
@@ -118,7 +140,7 @@ TEST(FoeEstimator, ContractionIsRecognised) {
   const FoeEstimate e = EstimateFoe(f.p0, f.p1, FoeEstimatorOptions());
   ASSERT_TRUE(e.success);
   EXPECT_TRUE(e.contracting);
-  EXPECT_LT((e.foe - foe).norm(), 5.0 * FoeSigma(0.05, 0.2, e.num_inliers));
+  EXPECT_LT((e.foe - foe).norm(), 5.0 * FoeSigma(f, e, 0.05, 0.2, FoeEstimatorOptions().weighting));
 }
 
 TEST(FoeEstimator, DegenerateCasesReportReasonsNotNaN) {

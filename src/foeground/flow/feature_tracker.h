@@ -32,7 +32,7 @@ struct FeatureTrackerOptions {
   // Absolute floor on the minimum eigenvalue (of the gradient matrix normalised as OpenCV's
   // cornerMinEigenVal does) below which a corner is texture-less noise; stops black or uniform
   // frames from yielding "features". >= 0.
-  double min_eigenvalue = 1e-3;
+  double min_eigenvalue = 1e-4;
   // FAST threshold (intensity levels) when detector = kFast.
   int fast_threshold = 20;
   // Pyramidal Lucas-Kanade: window side (pixels, odd >= 5) and pyramid levels (>= 0).

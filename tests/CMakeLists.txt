@@ -1,0 +1,7 @@
+# End-to-end tests of the command-line tool on the shipped sample.
+foeground_test(cli_run_test cli_run_test.cc)
+if(TARGET cli_run_test)
+  target_compile_definitions(cli_run_test PRIVATE
+    FOEGROUND_CLI="$<TARGET_FILE:foeground_cli>")
+  add_dependencies(cli_run_test foeground_cli)
+endif()
