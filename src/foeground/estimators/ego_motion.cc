@@ -1,0 +1,242 @@
+#include "foeground/estimators/ego_motion.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <opencv2/calib3d.hpp>
+
+namespace foeground {
+
+void EgoMotionOptions::Check() const {
+  auto fail = [](const char* f, const char* why) {
+    throw std::invalid_argument(std::string("EgoMotionOptions.") + f + " " + why);
+  };
+  if (!(ransac_threshold_px > 0.0)) fail("ransac_threshold_px", "must be > 0");
+  if (!(ransac_confidence > 0.0 && ransac_confidence < 1.0)) {
+    fail("ransac_confidence", "must be in (0, 1)");
+  }
+  if (ransac_max_iterations < 1) fail("ransac_max_iterations", "must be >= 1");
+  if (!(stationary_threshold_px > 0.0)) fail("stationary_threshold_px", "must be > 0");
+  if (!(stationary_inlier_fraction > 0.0 && stationary_inlier_fraction <= 1.0)) {
+    fail("stationary_inlier_fraction", "must be in (0, 1]");
+  }
+  if (min_points < 8) fail("min_points", "must be >= 8");
+  if (refinement_iterations < 0) fail("refinement_iterations", "must be >= 0");
+  if (!(refinement_huber_px > 0.0)) fail("refinement_huber_px", "must be > 0");
+  if (!(max_refinement_shift_px > 0.0)) fail("max_refinement_shift_px", "must be > 0");
+}
+
+Eigen::Vector2d Derotate(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
+                         const Eigen::Matrix3d& R, const Eigen::Vector2d& p1) {
+  const Eigen::Vector3d q = K * (R.transpose() * (K_inv * p1.homogeneous()));
+  return q.head<2>() / q.z();
+}
+
+EgoMotion EstimateEgoMotion(const Eigen::Matrix3d& K, const std::vector<Eigen::Vector2d>& p0,
+                            const std::vector<Eigen::Vector2d>& p1,
+                            const EgoMotionOptions& options) {
+  options.Check();
+  EgoMotion m;
+  const int n = static_cast<int>(p0.size());
+  m.inlier.assign(n, false);
+  if (n < options.min_points) {
+    m.failure_reason = "too few correspondences for ego-motion (" + std::to_string(n) + ")";
+    return m;
+  }
+  const Eigen::Matrix3d K_inv = K.inverse();
+  const double f = 0.5 * (K(0, 0) + K(1, 1));
+
+  // 1. Stationary test: one rotation for (nearly) everything.
+  std::vector<Eigen::Vector3d> b0(n), b1(n);
+  for (int i = 0; i < n; ++i) {
+    b0[i] = K_inv * p0[i].homogeneous();
+    b1[i] = K_inv * p1[i].homogeneous();
+  }
+  RotationEstimatorOptions rot_opt;
+  rot_opt.inlier_angle_rad = options.stationary_threshold_px / f;
+  const RotationEstimate rot = EstimateRotation(b0, b1, rot_opt);
+  m.rotation_only_fraction = rot.inlier_fraction;
+  if (rot.success && rot.inlier_fraction >= options.stationary_inlier_fraction) {
+    m.R = rot.R;
+    m.stationary = true;
+    m.inlier = rot.inlier;
+    m.num_inliers = rot.num_inliers;
+    m.success = true;
+    return m;
+  }
+
+  // 2. Essential matrix (USAC MAGSAC++) and its decomposition.
+  std::vector<cv::Point2d> c0(n), c1(n);
+  for (int i = 0; i < n; ++i) {
+    c0[i] = {p0[i].x(), p0[i].y()};
+    c1[i] = {p1[i].x(), p1[i].y()};
+  }
+  cv::Mat Kcv(3, 3, CV_64F);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) Kcv.at<double>(r, c) = K(r, c);
+  }
+  cv::Mat mask;
+  cv::Mat E;
+  try {
+    E = cv::findEssentialMat(c0, c1, Kcv, cv::USAC_MAGSAC, options.ransac_confidence,
+                             options.ransac_threshold_px, options.ransac_max_iterations, mask);
+  } catch (const cv::Exception& e) {
+    m.failure_reason = "essential matrix estimation failed";
+    return m;
+  }
+  if (E.empty() || E.rows < 3 || E.cols != 3) {
+    m.failure_reason = "no essential matrix (degenerate motion or structure)";
+    return m;
+  }
+  E = E.rowRange(0, 3).clone();
+  cv::Mat Rcv, tcv;
+  const int good = cv::recoverPose(E, c0, c1, Kcv, Rcv, tcv, mask);
+  if (good < options.min_points) {
+    m.failure_reason = "essential matrix has too few inliers in front of the camera";
+    return m;
+  }
+  Eigen::Vector3d t;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) m.R(r, c) = Rcv.at<double>(r, c);
+    t(r) = tcv.at<double>(r);
+  }
+  m.direction = (-m.R.transpose() * t).normalized();
+  m.reversing = m.direction.z() < 0.0;
+  for (int i = 0; i < n; ++i) m.inlier[i] = mask.at<unsigned char>(i) != 0;
+  m.num_inliers = good;
+  if (std::abs(m.direction.z()) > 1e-3) {
+    const Eigen::Vector3d q = K * m.direction;
+    m.foe = q.head<2>() / q.z();
+  }
+
+  // 3. Joint refinement of rotation and FOE.
+  // Two rounds: the essential matrix's inlier set is biased toward its own (coupled) solution,
+  // so after the first round inliers are re-selected by the refined geometric residual over all
+  // vectors, and the refinement runs again.
+  for (int round = 0; round < 2 && m.foe && options.refinement_iterations > 0; ++round) {
+    std::vector<int> idx;
+    for (int i = 0; i < n; ++i) {
+      if (m.inlier[i]) idx.push_back(i);
+    }
+    if (static_cast<int>(idx.size()) < options.min_points) break;
+    Eigen::Matrix<double, 5, 1> x;
+    x << 0, 0, 0, m.foe->x(), m.foe->y();  // rotation increment (axis-angle) on top of R, FOE
+    const Eigen::Matrix3d R0 = m.R;
+    auto residuals = [&](const Eigen::Matrix<double, 5, 1>& v, Eigen::VectorXd* r) {
+      const Eigen::Vector3d w = v.head<3>();
+      const double angle = w.norm();
+      const Eigen::Matrix3d dR = angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix()
+                                           : Eigen::Matrix3d::Identity();
+      const Eigen::Matrix3d R = dR * R0;
+      const Eigen::Vector2d foe = v.tail<2>();
+      r->resize(static_cast<Eigen::Index>(idx.size()));
+      for (size_t k = 0; k < idx.size(); ++k) {
+        const int i = idx[k];
+        const Eigen::Vector2d d = Derotate(K, K_inv, R, p1[i]) - p0[i];
+        const Eigen::Vector2d radial = p0[i] - foe;
+        // Distance of the de-rotated end from the line through p0 and the FOE; the floor keeps
+        // points next to the FOE, whose radial direction is undefined, from dominating.
+        (*r)(static_cast<Eigen::Index>(k)) =
+            (radial.x() * d.y() - radial.y() * d.x()) / std::max(radial.norm(), 20.0);
+      }
+    };
+    double lambda = 1e-3;
+    Eigen::VectorXd r, r_try;
+    residuals(x, &r);
+    auto cost = [&](const Eigen::VectorXd& res) {
+      double c = 0.0;  // Huber
+      const double h = options.refinement_huber_px;
+      for (Eigen::Index k = 0; k < res.size(); ++k) {
+        const double a = std::abs(res(k));
+        c += a <= h ? 0.5 * a * a : h * (a - 0.5 * h);
+      }
+      return c;
+    };
+    double c = cost(r);
+    const double steps[5] = {1e-6, 1e-6, 1e-6, 1e-3, 1e-3};
+    Eigen::Matrix<double, 5, 5> H_last = Eigen::Matrix<double, 5, 5>::Zero();
+    for (int it = 0; it < options.refinement_iterations; ++it) {
+      Eigen::MatrixXd J(r.size(), 5);
+      for (int j = 0; j < 5; ++j) {
+        Eigen::Matrix<double, 5, 1> xp = x, xm = x;
+        xp(j) += steps[j];
+        xm(j) -= steps[j];
+        Eigen::VectorXd rp, rm;
+        residuals(xp, &rp);
+        residuals(xm, &rm);
+        J.col(j) = (rp - rm) / (2.0 * steps[j]);
+      }
+      // IRLS weights of the Huber loss.
+      Eigen::VectorXd w(r.size());
+      for (Eigen::Index k = 0; k < r.size(); ++k) {
+        const double a = std::abs(r(k));
+        w(k) = a <= options.refinement_huber_px ? 1.0 : options.refinement_huber_px / a;
+      }
+      const Eigen::Matrix<double, 5, 5> H = J.transpose() * w.asDiagonal() * J;
+      const Eigen::Matrix<double, 5, 1> g = J.transpose() * (w.array() * r.array()).matrix();
+      H_last = H;
+      bool improved = false;
+      for (int tries = 0; tries < 6 && !improved; ++tries) {
+        Eigen::Matrix<double, 5, 5> A = H;
+        A.diagonal() *= (1.0 + lambda);
+        const Eigen::Matrix<double, 5, 1> dx = -A.ldlt().solve(g);
+        if (!dx.allFinite()) break;
+        const Eigen::Matrix<double, 5, 1> x_try = x + dx;
+        residuals(x_try, &r_try);
+        const double c_try = cost(r_try);
+        if (c_try < c) {
+          x = x_try;
+          r = r_try;
+          improved = (c - c_try) > 1e-12 * c;
+          c = c_try;
+          lambda = std::max(1e-9, lambda * 0.3);
+          if (!improved) break;
+        } else {
+          lambda *= 10.0;
+        }
+      }
+      if (!improved) break;
+    }
+    const Eigen::Vector2d foe = x.tail<2>();
+    if ((foe - *m.foe).norm() <= options.max_refinement_shift_px && foe.allFinite()) {
+      const double angle = x.head<3>().norm();
+      if (angle > 0) {
+        m.R = Eigen::AngleAxisd(angle, x.head<3>() / angle).toRotationMatrix() * R0;
+      }
+      m.foe = foe;
+      const Eigen::Vector3d d = K_inv * foe.homogeneous();
+      m.direction = (m.reversing ? -d : d).normalized();
+    }
+    m.rms_residual_px = std::sqrt(r.squaredNorm() / std::max<Eigen::Index>(1, r.size()));
+    // Gauss-Newton covariance; the FOE block of the inverse marginalises the rotation.
+    const Eigen::Matrix<double, 5, 5> cov =
+        m.rms_residual_px * m.rms_residual_px * H_last.inverse();
+    if (cov.allFinite()) m.foe_covariance = cov.bottomRightCorner<2, 2>();
+    if (round == 0) {
+      // Re-select: within 3 sigma of the refined model (sigma from the robust RMS, floored at
+      // the RANSAC threshold / 3 so a perfect fit does not reject everything).
+      const double thr = 3.0 * std::max(m.rms_residual_px, options.ransac_threshold_px / 3.0);
+      const Eigen::Vector2d foe_now = *m.foe;
+      int count = 0;
+      for (int i = 0; i < n; ++i) {
+        const Eigen::Vector2d d = Derotate(K, K_inv, m.R, p1[i]) - p0[i];
+        const Eigen::Vector2d radial = p0[i] - foe_now;
+        const double res =
+            (radial.x() * d.y() - radial.y() * d.x()) / std::max(radial.norm(), 20.0);
+        // Static flow also points away from the FOE (toward it when reversing).
+        const bool outward = (d.dot(radial) >= 0.0) != m.reversing || d.norm() < 0.5;
+        m.inlier[i] = std::abs(res) <= thr && outward;
+        count += m.inlier[i];
+      }
+      m.num_inliers = count;
+    }
+  }
+  m.success = true;
+  return m;
+}
+
+}  // namespace foeground

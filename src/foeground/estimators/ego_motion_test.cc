@@ -1,0 +1,112 @@
+#include "foeground/estimators/ego_motion.h"
+
+#include <random>
+
+#include <gtest/gtest.h>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+
+namespace foeground {
+namespace {
+
+// Static points 4..40 m ahead seen by a camera (f = 800, 1280x720) that moves by `c` (frame t-1
+// coordinates) and rotates by `R`, with pixel noise; a fraction of independently moving points.
+struct Pairs {
+  std::vector<Eigen::Vector2d> p0, p1;
+  std::vector<bool> moving;
+};
+
+Eigen::Matrix3d TestK() {
+  Eigen::Matrix3d K;
+  K << 800, 0, 640, 0, 800, 360, 0, 0, 1;
+  return K;
+}
+
+Pairs MakePairs(const Eigen::Matrix3d& R, const Eigen::Vector3d& c, double noise_px, unsigned seed,
+                double mover_fraction = 0.1, int n = 400) {
+  const Eigen::Matrix3d K = TestK();
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> ux(-10, 10), uy(-4, 1.5), uz(4, 40);
+  std::normal_distribution<double> noise(0.0, noise_px);
+  Pairs p;
+  while (static_cast<int>(p.p0.size()) < n) {
+    const Eigen::Vector3d X(ux(rng), uy(rng), uz(rng));
+    const bool moving =
+        mover_fraction > 0 && p.p0.size() % static_cast<size_t>(1.0 / mover_fraction) == 0;
+    const Eigen::Vector3d Xm = moving ? X + Eigen::Vector3d(0.8, 0, -0.5) : X;
+    const Eigen::Vector3d X1 = R * (Xm - c);
+    if (X1.z() < 1.0) continue;
+    const Eigen::Vector3d a = K * X, b = K * X1;
+    const Eigen::Vector2d q0 = a.head<2>() / a.z(), q1 = b.head<2>() / b.z();
+    if (q0.x() < 0 || q0.y() < 0 || q0.x() > 1280 || q0.y() > 720) continue;
+    p.p0.push_back(q0 + Eigen::Vector2d(noise(rng), noise(rng)));
+    p.p1.push_back(q1 + Eigen::Vector2d(noise(rng), noise(rng)));
+    p.moving.push_back(moving);
+  }
+  return p;
+}
+
+TEST(EgoMotion, ForwardDrivingWithYaw) {
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(1.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Vector3d c(0.05, 0.0, 1.0);
+  for (unsigned seed = 1; seed <= 8; ++seed) {
+    for (double movers : {0.0, 0.1}) {
+      const Pairs p = MakePairs(R, c, 0.3, seed, movers);
+      const EgoMotion m = EstimateEgoMotion(TestK(), p.p0, p.p1, EgoMotionOptions());
+      ASSERT_TRUE(m.success) << m.failure_reason;
+      EXPECT_FALSE(m.stationary);
+      EXPECT_FALSE(m.reversing);
+      EXPECT_LT(Eigen::AngleAxisd(m.R.transpose() * R).angle(), 0.05 * M_PI / 180.0);
+      ASSERT_TRUE(m.foe.has_value());
+      const Eigen::Vector2d true_foe(640 + 800 * 0.05, 360);
+      // Within 4 sigma of the estimate's own covariance (Mahalanobis distance, 2 dof:
+      // P(> 4) = exp(-8) = 3e-4), and that covariance is small: a few pixels.
+      const Eigen::Vector2d e = *m.foe - true_foe;
+      EXPECT_LT(std::sqrt(e.dot(m.foe_covariance.inverse() * e)), 4.0) << m.foe->transpose();
+      EXPECT_LT(std::sqrt(m.foe_covariance.trace()), 5.0);
+      int movers_in = 0;
+      for (size_t i = 0; i < p.p0.size(); ++i) movers_in += p.moving[i] && m.inlier[i];
+      EXPECT_LT(movers_in, 10);
+    }
+  }
+}
+
+TEST(EgoMotion, StoppedVehicleIsStationary) {
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.2 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Pairs p = MakePairs(R, Eigen::Vector3d::Zero(), 0.15, 2);
+  const EgoMotion m = EstimateEgoMotion(TestK(), p.p0, p.p1, EgoMotionOptions());
+  ASSERT_TRUE(m.success);
+  EXPECT_TRUE(m.stationary);
+  EXPECT_FALSE(m.foe.has_value());
+  EXPECT_LT(Eigen::AngleAxisd(m.R.transpose() * R).angle(), 0.02 * M_PI / 180.0);
+}
+
+TEST(EgoMotion, ReversingIsAFocusOfContraction) {
+  const Pairs p = MakePairs(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, -0.5), 0.2, 3);
+  const EgoMotion m = EstimateEgoMotion(TestK(), p.p0, p.p1, EgoMotionOptions());
+  ASSERT_TRUE(m.success);
+  EXPECT_TRUE(m.reversing);
+  ASSERT_TRUE(m.foe.has_value());
+  EXPECT_LT((*m.foe - Eigen::Vector2d(640, 360)).norm(), 5.0);
+}
+
+TEST(EgoMotion, DerotateRemovesRotation) {
+  const Eigen::Matrix3d K = TestK();
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.03, Eigen::Vector3d(0.2, 1, 0).normalized()).toRotationMatrix();
+  const Eigen::Vector3d X(1.0, -0.5, 10.0);
+  const Eigen::Vector3d a = K * X, b = K * (R * X);
+  EXPECT_NEAR((Derotate(K, K.inverse(), R, b.head<2>() / b.z()) - a.head<2>() / a.z()).norm(), 0.0,
+              1e-9);
+}
+
+TEST(EgoMotion, TooFewPointsFailsWithReason) {
+  const EgoMotion m = EstimateEgoMotion(TestK(), {{1, 2}}, {{1, 3}}, EgoMotionOptions());
+  EXPECT_FALSE(m.success);
+  EXPECT_FALSE(m.failure_reason.empty());
+}
+
+}  // namespace
+}  // namespace foeground

@@ -1,0 +1,45 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace foeground {
+
+// Pure camera rotation between two views from bearing correspondences: b1 ~ R b0. RANSAC over
+// the 2-point minimal sample (Kabsch on two bearings), refined by Kabsch on all inliers. Used to
+// tell a stopped (or only rotating) camera, whose whole image obeys one rotation, from a
+// translating one, whose near points show parallax that no rotation explains.
+struct RotationEstimatorOptions {
+  // Inlier threshold on the angle between R b0 and b1, radians (> 0). ~0.5 px at f = 1000.
+  double inlier_angle_rad = 5e-4;
+  // RANSAC iterations (>= 1); the sample space is tiny, so a few hundred suffice.
+  int iterations = 200;
+  // Seed of the sampler (deterministic results).
+  unsigned seed = 1;
+
+  void Check() const;
+};
+
+struct RotationEstimate {
+  bool success = false;
+  std::string failure_reason;
+  // Rotation taking frame-0 bearings to frame-1 bearings.
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  std::vector<bool> inlier;
+  int num_inliers = 0;
+  double inlier_fraction = 0.0;
+};
+
+// b0, b1: bearings (any length, normalised internally). Needs >= 2 correspondences.
+RotationEstimate EstimateRotation(const std::vector<Eigen::Vector3d>& b0,
+                                  const std::vector<Eigen::Vector3d>& b1,
+                                  const RotationEstimatorOptions& options);
+
+// Least-squares rotation (Kabsch / orthogonal Procrustes) with b1_i ~ R b0_i over `indices`.
+Eigen::Matrix3d KabschRotation(const std::vector<Eigen::Vector3d>& b0,
+                               const std::vector<Eigen::Vector3d>& b1,
+                               const std::vector<int>& indices);
+
+}  // namespace foeground
