@@ -28,7 +28,7 @@ struct RunArgs {
   std::string kitti_camera = "02";
   std::optional<double> camera_height;
   std::optional<double> fps;
-  std::string mode = "paper";
+  std::string mode = "geometric";
   std::string out;
   bool no_video = false;
   bool overwrite = false;
@@ -167,7 +167,10 @@ void RegisterRun(CLI::App& app) {
   cmd->add_option("--camera-height", args->camera_height,
                   "Camera height above the road, metres (overrides the calibration file)");
   cmd->add_option("--fps", args->fps, "Frame rate, frames/s (overrides file and video)");
-  cmd->add_option("--mode", args->mode, "Detection mode: paper")->capture_default_str();
+  cmd->add_option("--mode", args->mode,
+                  "Detection mode: geometric (default: rotation, ground bound, temporal, dense) "
+                  "or paper (Diamantas & Alexis as published)")
+      ->capture_default_str();
   cmd->add_option("--out", args->out, "Output directory")->required();
   cmd->add_flag("--overwrite", args->overwrite, "Replace the results already in --out");
   cmd->add_flag("--no-video", args->no_video, "Do not write overlay.mp4");

@@ -1,2 +1,3 @@
-target_sources(foeground PRIVATE paper_classifier.cc pipeline.cc)
+target_sources(foeground PRIVATE paper_classifier.cc pipeline.cc track_evidence.cc
+                                 geometric_classifier.cc)
 foeground_test(detect_paper_classifier_test paper_classifier_test.cc)

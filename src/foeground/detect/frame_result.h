@@ -17,6 +17,9 @@ struct DetectedObject {
   int id = -1;
   // Bounding box in input-image pixels (x, y, width, height).
   cv::Rect box;
+  // Distance along the road to where the object touches it (bottom of the box), metres; nullopt
+  // without camera height or when the bottom is above the horizon.
+  std::optional<double> distance_m;
   // Number of moving flow vectors inside the region.
   int num_vectors = 0;
 };
@@ -39,6 +42,15 @@ struct FrameResult {
   // The flow vectors of this frame and one label per vector.
   std::vector<FlowVector> vectors;
   std::vector<VectorLabel> labels;
+  // Per vector: probability of being on a moving object, [0, 1] (modes without a probability
+  // give 1 for moving, 0 otherwise).
+  std::vector<double> p_moving;
+  // One standard deviation of speed_kmh, when the mode estimates it.
+  std::optional<double> speed_sigma_kmh;
+  // Camera height in use when it was estimated (from a known speed), metres.
+  std::optional<double> estimated_camera_height_m;
+  // The vehicle does not translate (speed ~ 0): no FOE, static-camera logic.
+  bool stationary = false;
   // 8-bit moving-object mask of the input size: 255 = moving, 0 = not.
   cv::Mat mask;
   std::vector<DetectedObject> objects;

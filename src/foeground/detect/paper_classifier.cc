@@ -161,6 +161,12 @@ FrameResult PaperClassifier::Classify(const std::vector<FlowVector>& vectors,
 void MaskFromMovingVectors(const std::vector<FlowVector>& vectors,
                            const std::vector<VectorLabel>& labels, int radius_px,
                            int min_object_vectors, FrameResult* result) {
+  if (result->p_moving.size() != labels.size()) {
+    result->p_moving.assign(labels.size(), 0.0);
+    for (size_t i = 0; i < labels.size(); ++i) {
+      result->p_moving[i] = labels[i] == VectorLabel::kMoving ? 1.0 : 0.0;
+    }
+  }
   if (result->mask.empty()) return;
   result->mask.setTo(0);
   result->objects.clear();

@@ -90,7 +90,7 @@ class PaperClassifier {
 };
 
 // Moving-vector neighbourhood mask and its connected components (shared by the modes that
-// have only sparse evidence).
+// have only sparse evidence). Also fills p_moving (1 for moving, else 0) when the caller has not.
 void MaskFromMovingVectors(const std::vector<FlowVector>& vectors,
                            const std::vector<VectorLabel>& labels, int radius_px,
                            int min_object_vectors, FrameResult* result);

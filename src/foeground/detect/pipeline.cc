@@ -8,34 +8,43 @@ namespace foeground {
 
 DetectionMode ParseDetectionMode(const std::string& name) {
   if (name == "paper") return DetectionMode::kPaper;
-  throw std::invalid_argument("--mode: unknown mode '" + name + "' (accepted: paper)");
+  if (name == "geometric") return DetectionMode::kGeometric;
+  throw std::invalid_argument("--mode: unknown mode '" + name + "' (accepted: geometric, paper)");
 }
 
 const char* DetectionModeName(DetectionMode mode) {
   switch (mode) {
     case DetectionMode::kPaper:
       return "paper";
+    case DetectionMode::kGeometric:
+      return "geometric";
   }
-  return "paper";
+  return "geometric";
 }
 
 void PipelineOptions::Check() const {
   tracker.Check();
-  paper.Check();
+  if (mode == DetectionMode::kPaper) paper.Check();
+  if (mode == DetectionMode::kGeometric) geometric.Check();
 }
 
 Pipeline::Pipeline(const Camera& camera, std::optional<double> camera_height_m,
                    std::optional<double> fps, cv::Size image_size, const PipelineOptions& options,
                    cv::Mat ignore_mask)
-    : options_(options),
-      size_(image_size),
-      tracker_(options.tracker, std::move(ignore_mask)),
-      paper_(camera, camera_height_m, fps, image_size, options.paper) {
+    : options_(options), size_(image_size), tracker_(options.tracker, std::move(ignore_mask)) {
   options_.Check();
+  if (options_.mode == DetectionMode::kPaper) {
+    paper_ =
+        std::make_unique<PaperClassifier>(camera, camera_height_m, fps, image_size, options_.paper);
+  } else {
+    geometric_ = std::make_unique<GeometricClassifier>(camera, camera_height_m, fps, image_size,
+                                                       options_.geometric);
+  }
 }
 
 void Pipeline::Reset() {
   tracker_.Reset();
+  if (geometric_) geometric_->Reset();
   have_previous_ = false;
 }
 
@@ -49,20 +58,24 @@ FrameResult Pipeline::Process(const cv::Mat& frame) {
                                 ", expected " + std::to_string(size_.width) + "x" +
                                 std::to_string(size_.height));
   }
+  // The previous frame's gray image is kept for dense flow; swap buffers instead of copying.
+  std::swap(gray_, prev_gray_);
   if (frame.channels() == 3) {
     cv::cvtColor(frame, gray_, cv::COLOR_BGR2GRAY);
   } else if (frame.channels() == 4) {
     cv::cvtColor(frame, gray_, cv::COLOR_BGRA2GRAY);
   } else {
-    gray_ = frame;
+    frame.copyTo(gray_);
   }
   const std::vector<FlowVector>& vectors = tracker_.Track(gray_);
   FrameResult result;
   if (!have_previous_) {
     result.mask = cv::Mat::zeros(size_, CV_8UC1);
     result.note = "first frame: no flow";
+  } else if (paper_) {
+    result = paper_->Classify(vectors);
   } else {
-    result = paper_.Classify(vectors);
+    result = geometric_->Classify(frame_index_, vectors, prev_gray_, gray_);
   }
   result.frame_index = frame_index_++;
   have_previous_ = true;

@@ -8,23 +8,26 @@
 
 #include "foeground/core/camera.h"
 #include "foeground/detect/frame_result.h"
+#include "foeground/detect/geometric_classifier.h"
 #include "foeground/detect/paper_classifier.h"
 #include "foeground/flow/feature_tracker.h"
 
 namespace foeground {
 
 enum class DetectionMode {
-  kPaper,  // Diamantas & Alexis as published (detect/paper_classifier.h)
+  kGeometric,  // the default: rotation, ground bound, temporal evidence, dense masks
+  kPaper,      // Diamantas & Alexis as published (detect/paper_classifier.h)
 };
 
-// Parses "paper"; throws std::invalid_argument naming the accepted values otherwise.
+// Parses "geometric" / "paper"; throws std::invalid_argument naming the accepted values.
 DetectionMode ParseDetectionMode(const std::string& name);
 const char* DetectionModeName(DetectionMode mode);
 
 struct PipelineOptions {
-  DetectionMode mode = DetectionMode::kPaper;
+  DetectionMode mode = DetectionMode::kGeometric;
   FeatureTrackerOptions tracker;
   PaperClassifierOptions paper;
+  GeometricClassifierOptions geometric;
 
   void Check() const;
 };
@@ -50,8 +53,9 @@ class Pipeline {
   PipelineOptions options_;
   cv::Size size_;
   FeatureTracker tracker_;
-  PaperClassifier paper_;
-  cv::Mat gray_;
+  std::unique_ptr<PaperClassifier> paper_;
+  std::unique_ptr<GeometricClassifier> geometric_;
+  cv::Mat gray_, prev_gray_;
   int frame_index_ = 0;
   bool have_previous_ = false;
 };

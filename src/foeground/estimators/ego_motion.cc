@@ -94,7 +94,9 @@ EgoMotion EstimateEgoMotion(const Eigen::Matrix3d& K, const std::vector<Eigen::V
   }
   E = E.rowRange(0, 3).clone();
   cv::Mat Rcv, tcv;
-  const int good = cv::recoverPose(E, c0, c1, Kcv, Rcv, tcv, mask);
+  // The default cheirality distance threshold (50 baselines) discards every point when the
+  // vehicle is slow and the scene far; a point is only "behind" if it triangulates behind.
+  const int good = cv::recoverPose(E, c0, c1, Kcv, Rcv, tcv, 1e6, mask, cv::noArray());
   if (good < options.min_points) {
     m.failure_reason = "essential matrix has too few inliers in front of the camera";
     return m;

@@ -59,10 +59,14 @@ nlohmann::json FrameResultToJson(const FrameResult& r, const std::string& mode) 
     oj["box"] = {o.box.x, o.box.y, o.box.width, o.box.height};
     if (o.id >= 0) oj["id"] = o.id;
     oj["n_vectors"] = o.num_vectors;
+    oj["distance_m"] = NumberOrNull(o.distance_m);
     objects.push_back(oj);
   }
   j["objects"] = objects;
+  j["speed_sigma_kmh"] = NumberOrNull(r.speed_sigma_kmh);
   j["contracting"] = r.contracting;
+  j["stationary"] = r.stationary;
+  if (r.estimated_camera_height_m) j["camera_height_m"] = NumberOrNull(r.estimated_camera_height_m);
   j["flow_scale"] = NumberOrNull(r.flow_scale);
   j["mode"] = mode;
   if (!r.note.empty()) j["note"] = r.note;

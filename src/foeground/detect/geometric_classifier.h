@@ -1,0 +1,127 @@
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include "foeground/core/camera.h"
+#include "foeground/detect/frame_result.h"
+#include "foeground/detect/track_evidence.h"
+#include "foeground/estimators/ego_motion.h"
+#include "foeground/geometry/ground_plane.h"
+
+namespace foeground {
+
+// The default mode: what the paper's model misses, handled with geometry and time.
+//
+//  * Ego-rotation: rotation and translation direction from the essential matrix (MAGSAC++) with
+//    a joint rotation + FOE refinement (estimators/ego_motion); the flow is de-rotated so that
+//    static flow is radial from the FOE. A camera that does not translate (stopped vehicle) is
+//    recognised by a pure-rotation fit; reversing gives a focus of contraction.
+//  * Per-vector evidence, each test in units of its own noise sigma:
+//      direction   - static de-rotated flow lies on the radial line through the FOE and points
+//                    away from it (toward it when reversing); off the line or backwards: moving
+//                    (crossing pedestrians, an overtaking car whose flow points at the FOE);
+//      ground bound - below the horizon a static point can be no farther than the road seen at
+//                    that pixel, so its radial flow can be no smaller than the road's at the
+//                    current metric scale; smaller: moving (the car ahead moving with us).
+//    Static structure closer than the road (parked cars, poles) flows faster than the road and
+//    passes both tests, unlike in paper mode.
+//  * Metric scale from the road region only: each road-region vector that passes the direction
+//    test gives the camera displacement per frame in units of the camera height (exactly, from
+//    the plane, without the paper's linearisation); their median, filtered over time (scalar
+//    Kalman filter, random-walk speed), with a standard deviation.
+//  * Temporal evidence per track (detect/track_evidence): log-odds with hysteresis.
+//  * Dense masks: DIS optical flow at reduced resolution, de-rotated and put through the same
+//    tests per pixel (where the image has texture), cleaned morphologically, fused with the
+//    moving tracks; objects are the mask's connected regions with ids stable across frames and
+//    the distance (m) of the point where they touch the road.
+//  * Stopped vehicle: static-camera logic, anything with de-rotated flow above noise moves.
+struct GeometricClassifierOptions {
+  EgoMotionOptions ego;
+  TrackEvidenceOptions evidence;
+  // Standard deviation of one vector's flow (both end points' tracking noise), pixels (> 0).
+  double flow_noise_px = 0.35;
+  // Floor of the FOE's standard deviation used in the direction test, pixels (>= 0): the
+  // refinement's covariance ignores model error (lens, rolling shutter).
+  double foe_sigma_floor_px = 3.0;
+  // Vectors closer than this to the FOE have no usable direction: labelled outlier (pixels).
+  double min_foe_distance_px = 15.0;
+  // Ground bound: a static point's radial flow must be >= (1 - ground_margin) x the road's.
+  // The margin absorbs the scale's uncertainty and road slope (0..1).
+  double ground_margin = 0.3;
+  // Ground bound only this far below the horizon, pixels (near it the road's flow is tiny).
+  double ground_min_below_horizon_px = 12.0;
+  // Road region for the scale: within this lateral offset and distance range of the road
+  // ahead, metres (with a nominal 1.5 m camera height when the height is unknown).
+  double road_max_lateral_m = 5.0;
+  double road_min_distance_m = 3.0;
+  double road_max_distance_m = 35.0;
+  // At least this many road vectors for a scale measurement (>= 3).
+  int road_min_vectors = 8;
+  // Scale filter: process noise (relative change of speed per frame, 1 sigma) and a
+  // measurement is rejected when farther than gate_sigma from the prediction (after 3 frames).
+  double speed_process_noise = 0.08;
+  double scale_gate_sigma = 4.0;
+  // Evidence z-score at which a frame is neutral for a track (see FrameLogOdds).
+  double neutral_z = 2.5;
+  // Known vehicle speed (e.g. CAN/GPS), km/h; when given, the scale is not estimated but the
+  // camera height is (if unknown). nullopt = estimate the speed.
+  std::optional<double> known_speed_kmh;
+
+  // Dense masks.
+  bool dense = true;
+  // Dense flow resolution = input / dense_downscale (>= 1).
+  int dense_downscale = 4;
+  // Per-pixel evidence z above which a pixel is moving.
+  double dense_z = 4.0;
+  // Minimum texture (Shi-Tomasi minimum eigenvalue at the dense resolution) for a pixel's flow
+  // to count: DIS propagates flow into textureless areas, where it is a guess.
+  double dense_min_texture = 2e-4;
+  // Sparse-only fallback / fusion: discs of this radius around moving tracks, pixels (>= 1).
+  int mask_radius_px = 12;
+  // Objects smaller than this (full-resolution pixels) are dropped (>= 0).
+  int min_object_area_px = 600;
+  // A dense region becomes an object only if it holds a moving track or its area is at least
+  // this many times min_object_area_px.
+  double dense_only_area_factor = 4.0;
+
+  void Check() const;
+};
+
+// Diagnostics of one frame.
+struct GeometricReport {
+  EgoMotion ego;
+  int num_road_vectors = 0;
+  std::optional<double> measured_step_per_height;  // this frame's raw scale measurement
+  std::vector<double> z;                           // per-vector evidence score
+};
+
+class GeometricClassifier {
+ public:
+  GeometricClassifier(const Camera& camera, std::optional<double> camera_height_m,
+                      std::optional<double> fps, cv::Size image_size,
+                      const GeometricClassifierOptions& options);
+  ~GeometricClassifier();
+
+  // Classifies one frame pair. `vectors` in input-image pixels; prev_gray / gray the two 8-bit
+  // frames (needed only for dense masks; may be empty to skip them).
+  FrameResult Classify(int frame_index, const std::vector<FlowVector>& vectors,
+                       const cv::Mat& prev_gray, const cv::Mat& gray,
+                       GeometricReport* report = nullptr);
+
+  // Forgets all temporal state (tracks, scale, objects).
+  void Reset();
+
+  // The camera height in use (given, or estimated from a known speed), metres.
+  std::optional<double> camera_height_m() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace foeground
