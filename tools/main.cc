@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("foeground ") + FOEGROUND_VERSION);
   // Subcommands, in the order --help lists them.
+  foeground::tools::RegisterSynth(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {

@@ -1,0 +1,5 @@
+target_sources(foeground PRIVATE atomic_file.cc render.cc scene.cc synth.cc truth.cc)
+foeground_test(synth_scene_test scene_test.cc)
+foeground_test(synth_render_test render_test.cc)
+foeground_test(synth_truth_test truth_test.cc)
+foeground_test(synth_synth_test synth_test.cc)
