@@ -16,5 +16,6 @@ class UsageError : public std::runtime_error {
 // Each subcommand lives in its own file and registers itself on the top-level app; its
 // callback does the work and throws on failure (UsageError -> exit 2, anything else -> exit 1).
 void RegisterSynth(CLI::App& app);
+void RegisterEval(CLI::App& app);
 
 }  // namespace foeground::tools

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("foeground ") + FOEGROUND_VERSION);
   // Subcommands, in the order --help lists them.
   foeground::tools::RegisterSynth(app);
+  foeground::tools::RegisterEval(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {
