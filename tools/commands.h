@@ -17,5 +17,7 @@ class UsageError : public std::runtime_error {
 // callback does the work and throws on failure (UsageError -> exit 2, anything else -> exit 1).
 void RegisterRun(CLI::App& app);
 void RegisterCalibrate(CLI::App& app);
+void RegisterSynth(CLI::App& app);
+void RegisterEval(CLI::App& app);
 
 }  // namespace foeground::tools

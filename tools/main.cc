@@ -18,6 +18,8 @@ int main(int argc, char** argv) {
   // Subcommands, in the order --help lists them.
   foeground::tools::RegisterRun(app);
   foeground::tools::RegisterCalibrate(app);
+  foeground::tools::RegisterSynth(app);
+  foeground::tools::RegisterEval(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {
