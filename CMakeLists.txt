@@ -11,7 +11,8 @@ endif()
 option(FOEGROUND_BUILD_TESTS "Build the GoogleTest unit tests" ON)
 option(FOEGROUND_BUILD_BENCH "Build the Google Benchmark microbenchmarks" ON)
 
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video videoio calib3d features2d)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video videoio calib3d features2d
+             bgsegm)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -44,7 +45,7 @@ function(foeground_test name)
 endfunction()
 
 # Modules in dependency order (docs/architecture.md).
-foreach(module core estimators flow geometry detect io synth eval)
+foreach(module core estimators flow geometry detect baselines io synth eval)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/foeground/${module}/CMakeLists.txt)
     add_subdirectory(src/foeground/${module})
   endif()
