@@ -1,2 +1,3 @@
-target_sources(foeground PRIVATE mask_method.cc mog2_method.cc)
+target_sources(foeground PRIVATE mask_method.cc mog2_method.cc gsoc_method.cc)
 foeground_test(baselines_mog2_method_test mog2_method_test.cc)
+foeground_test(baselines_gsoc_method_test gsoc_method_test.cc)
