@@ -1,3 +1,4 @@
-target_sources(foeground PRIVATE mask_method.cc mog2_method.cc gsoc_method.cc)
+target_sources(foeground PRIVATE mask_method.cc mog2_method.cc gsoc_method.cc homography_diff_method.cc)
 foeground_test(baselines_mog2_method_test mog2_method_test.cc)
 foeground_test(baselines_gsoc_method_test gsoc_method_test.cc)
+foeground_test(baselines_homography_diff_method_test homography_diff_method_test.cc)
