@@ -1,4 +1,8 @@
-target_sources(foeground PRIVATE mask_method.cc mog2_method.cc gsoc_method.cc homography_diff_method.cc)
+target_sources(foeground PRIVATE
+  mask_method.cc mog2_method.cc gsoc_method.cc homography_diff_method.cc foeground_method.cc
+  mask_method_factory.cc)
 foeground_test(baselines_mog2_method_test mog2_method_test.cc)
 foeground_test(baselines_gsoc_method_test gsoc_method_test.cc)
 foeground_test(baselines_homography_diff_method_test homography_diff_method_test.cc)
+foeground_test(baselines_foeground_method_test foeground_method_test.cc)
+foeground_test(baselines_mask_method_factory_test mask_method_factory_test.cc)
