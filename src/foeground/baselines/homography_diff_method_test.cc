@@ -48,7 +48,12 @@ TEST_P(HomographyDiffEstimatorTest, FindsTheSquareOnATranslatingBackground) {
 
 INSTANTIATE_TEST_SUITE_P(Estimators, HomographyDiffEstimatorTest,
                          ::testing::Values(HomographyDiffOptions::Estimator::kRansac,
-                                           HomographyDiffOptions::Estimator::kMagsac));
+                                           HomographyDiffOptions::Estimator::kMagsac),
+                         [](const auto& info) {
+                           return info.param == HomographyDiffOptions::Estimator::kRansac
+                                      ? "Ransac"
+                                      : "Magsac";
+                         });
 
 TEST(HomographyDiffMethod, WithoutCompensationTheBackgroundLightsUp) {
   // The same differencing against the UNwarped previous frame: shows that the test above
