@@ -14,7 +14,7 @@ TEST(FoegroundMethod, WrapsThePipeline) {
   const cv::Size size = scene.options().size;
   FoegroundMethod method(Camera::Approximate(size.width, size.height), std::nullopt, std::nullopt,
                          size);
-  EXPECT_EQ(method.name(), "foeground-paper");
+  EXPECT_EQ(method.name(), "foeground-geometric");  // the default mode
   const cv::Mat first = method.Apply(scene.Frame(0));
   EXPECT_EQ(first.size(), size);
   EXPECT_EQ(first.type(), CV_8UC1);
