@@ -1,3 +1,4 @@
 target_sources(foeground PRIVATE paper_classifier.cc pipeline.cc track_evidence.cc
                                  geometric_classifier.cc)
 foeground_test(detect_paper_classifier_test paper_classifier_test.cc)
+foeground_test(detect_geometric_classifier_test geometric_classifier_test.cc)

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <stdexcept>
+#include <unordered_map>
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
@@ -74,6 +76,7 @@ struct GeometricClassifier::Impl {
   // Camera height estimated from a known speed (running median of per-frame estimates).
   std::vector<double> height_samples;
   std::optional<GroundPlane> last_plane;
+  std::optional<Eigen::Vector2d> last_foe;  // previous frame's FOE, a prior for ego-motion
 
   // Objects of the previous frame, for stable ids.
   std::vector<DetectedObject> prev_objects;
@@ -131,12 +134,14 @@ struct GeometricClassifier::Impl {
 
   void Reset() {
     evidence.Clear();
+    accumulators.clear();
     scale_init = false;
     q = q_var = 0.0;
     scale_updates = scale_rejections = 0;
     prev_objects.clear();
     prev_small.release();
     last_plane.reset();
+    last_foe.reset();
   }
 
   std::optional<double> Height() const {
@@ -176,10 +181,66 @@ struct GeometricClassifier::Impl {
   }
 
   // Evidence of one (de-rotated) flow vector against the static model, in sigmas.
+  // Residuals of one (de-rotated) flow vector against the static model, pixels, and the
+  // frame's evidence score z (how many noise sigmas the worst test is off).
   struct Evidence {
     double z = 0.0;
     bool usable = true;
+    double perp = 0.0, s_perp = 1.0;  // signed distance off the radial line, and its sigma
+    double sys_perp = 0.0;            // part of s_perp that is the same every frame (FOE error)
+    double back = 0.0;                // flow toward the FOE (> 0 = backwards)
+    double ground = 0.0;              // road bound minus radial flow (> 0 = slower than road)
+    double sys_ground = 0.0;          // systematic sigma of the bound (scale, road slope)
+    bool has_ground = false;
+    double s_par = 1.0;  // sigma of the radial component
   };
+
+  // Per-track sums of residuals over recent frames (exponentially weighted). A residual below
+  // one frame's noise that persists frame after frame is evidence: the sum grows as k while its
+  // standard deviation grows as sqrt(k). This is what finds a car ahead moving with us, whose
+  // per-frame deficit against the road is a fraction of a pixel. Errors that repeat every frame
+  // (the FOE's, the scale's) do not average out: their sigmas add linearly, not in quadrature.
+  struct Accumulator {
+    double perp = 0.0, v_perp = 0.0, sys_perp = 0.0;
+    double back = 0.0, ground = 0.0, v_par = 0.0, v_ground = 0.0, sys_ground = 0.0;
+    int last_frame = -1;
+  };
+  std::unordered_map<std::int64_t, Accumulator> accumulators;
+  static constexpr double kAccumulatorDecay = 0.85;
+
+  double Accumulate(std::int64_t id, int frame, const Evidence& ev) {
+    Accumulator& a = accumulators[id];
+    if (a.last_frame != frame - 1) a = Accumulator();
+    const double k = kAccumulatorDecay, k2 = k * k;
+    a.perp = k * a.perp + ev.perp;
+    const double rand_perp2 = std::max(0.0, ev.s_perp * ev.s_perp - ev.sys_perp * ev.sys_perp);
+    a.v_perp = k2 * a.v_perp + rand_perp2;
+    a.sys_perp = k * a.sys_perp + ev.sys_perp;
+    a.back = k * a.back + ev.back;
+    a.v_par = k2 * a.v_par + ev.s_par * ev.s_par;
+    if (ev.has_ground) {
+      a.ground = k * a.ground + ev.ground;
+      a.v_ground = k2 * a.v_ground + ev.s_par * ev.s_par;
+      a.sys_ground = k * a.sys_ground + ev.sys_ground;
+    } else {
+      a.ground = k * a.ground;
+      a.v_ground = k2 * a.v_ground;
+      a.sys_ground = k * a.sys_ground;
+    }
+    a.last_frame = frame;
+    double z = std::abs(a.perp) / std::sqrt(a.v_perp + a.sys_perp * a.sys_perp);
+    z = std::max(z, a.back / std::sqrt(a.v_par));
+    if (a.v_ground > 0.0) {
+      z = std::max(z, a.ground / std::sqrt(a.v_ground + a.sys_ground * a.sys_ground));
+    }
+    return z;
+  }
+
+  void PruneAccumulators(int frame) {
+    for (auto it = accumulators.begin(); it != accumulators.end();) {
+      it = frame - it->second.last_frame > 2 ? accumulators.erase(it) : std::next(it);
+    }
+  }
 
   Evidence Score(const Eigen::Vector2d& p0, const Eigen::Vector2d& d, const Eigen::Vector2d& foe,
                  bool reversing, double sigma_foe, double noise, const GroundPlane* plane,
@@ -193,16 +254,21 @@ struct GeometricClassifier::Impl {
     }
     const Eigen::Vector2d e = (reversing ? -radial : radial) / rho;
     const double d_par = d.dot(e);
-    const double d_perp = Cross(e, d);
-    const double s_perp = std::sqrt(noise * noise + std::pow(d.norm() * sigma_foe / rho, 2));
-    double z = std::abs(d_perp) / s_perp;            // direction
-    z = std::max(z, std::max(0.0, -d_par) / noise);  // backwards along the radial line
+    ev.perp = Cross(e, d);
+    ev.sys_perp = d.norm() * sigma_foe / rho;
+    ev.s_perp = std::sqrt(noise * noise + ev.sys_perp * ev.sys_perp);
+    ev.back = -d_par;
+    ev.s_par = noise;
+    double z = std::abs(ev.perp) / ev.s_perp;         // direction
+    z = std::max(z, std::max(0.0, ev.back) / noise);  // backwards along the radial line
     if (plane && step > 0.0 &&
         plane->BelowHorizonPx(camera, p0) > options.ground_min_below_horizon_px) {
       const std::optional<Eigen::Vector2d> g = plane->ExactFlow(camera, p0, step);
       if (g) {
-        const double bound = (1.0 - options.ground_margin) * g->norm();
-        z = std::max(z, (bound - d_par) / noise);  // slower than the road: farther
+        ev.ground = (1.0 - options.ground_margin) * g->norm() - d_par;
+        ev.sys_ground = 0.1 * g->norm();  // road slope / pitch model error, beyond the margin
+        ev.has_ground = true;
+        z = std::max(z, ev.ground / noise);  // slower than the road: farther
       }
     }
     ev.z = z;
@@ -229,11 +295,13 @@ struct GeometricClassifier::Impl {
     }
     p0 = camera.UndistortPixels(p0);
     p1 = camera.UndistortPixels(p1);
-    rep.ego = EstimateEgoMotion(K, p0, p1, options.ego);
+    rep.ego = EstimateEgoMotion(K, p0, p1, options.ego, last_foe);
+    last_foe = rep.ego.success && rep.ego.foe ? rep.ego.foe : std::nullopt;
     const EgoMotion& ego = rep.ego;
 
     std::vector<Eigen::Vector2d> d(n);
     for (size_t i = 0; i < n; ++i) d[i] = Derotate(K, K_inv, ego.R, p1[i]) - p0[i];
+    std::vector<Evidence> evidences(n);
 
     std::optional<GroundPlane> plane;
     double step = 0.0;  // camera displacement per frame in units of the camera height
@@ -247,7 +315,18 @@ struct GeometricClassifier::Impl {
       scale_init = true;
       q = 0.0;
       q_var = 0.0;
-      for (size_t i = 0; i < n; ++i) rep.z[i] = d[i].norm() / options.flow_noise_px;
+      for (size_t i = 0; i < n; ++i) {
+        // Static camera: any flow is motion. Both components accumulate as signed sums.
+        Evidence& ev = evidences[i];
+        ev.perp = d[i].x();
+        ev.s_perp = options.flow_noise_px;
+        ev.back = 0.0;
+        ev.s_par = options.flow_noise_px;
+        ev.ground = std::abs(d[i].y());
+        ev.has_ground = true;
+        ev.z = d[i].norm() / options.flow_noise_px;
+        rep.z[i] = ev.z;
+      }
       scored = true;
     } else if (!ego.foe) {
       r.note = "translation parallel to the image plane: no FOE";
@@ -276,7 +355,8 @@ struct GeometricClassifier::Impl {
         if (plane->BelowHorizonPx(camera, p0[i]) <= options.ground_min_below_horizon_px) continue;
         const std::optional<Eigen::Vector3d> X = plane->Intersect(camera, p0[i]);
         if (!X) continue;
-        const double forward = X->dot(plane->direction) * h_nominal;
+        // Distance along the road (positive whichever way the vehicle moves).
+        const double forward = std::abs(X->dot(plane->direction)) * h_nominal;
         const double lateral = std::abs(X->dot(lateral_axis)) * h_nominal;
         if (lateral > options.road_max_lateral_m || forward < options.road_min_distance_m ||
             forward > options.road_max_distance_m) {
@@ -324,9 +404,9 @@ struct GeometricClassifier::Impl {
       // Second pass with the ground bound.
       for (size_t i = 0; i < n; ++i) {
         if (r.labels[i] == VectorLabel::kOutlier) continue;
-        rep.z[i] = Score(p0[i], d[i], foe, ego.reversing, sigma_foe, options.flow_noise_px,
-                         plane ? &*plane : nullptr, step)
-                       .z;
+        evidences[i] = Score(p0[i], d[i], foe, ego.reversing, sigma_foe, options.flow_noise_px,
+                             plane ? &*plane : nullptr, step);
+        rep.z[i] = evidences[i].z;
       }
       scored = true;
     }
@@ -346,12 +426,17 @@ struct GeometricClassifier::Impl {
     // Temporal evidence per track.
     for (size_t i = 0; i < n; ++i) {
       if (r.labels[i] == VectorLabel::kOutlier) continue;
+      if (scored) {
+        const double za = Accumulate(vectors[i].track_id, frame_index, evidences[i]);
+        rep.z[i] = std::max(rep.z[i], za);
+      }
       const double l = scored ? FrameLogOdds(rep.z[i], options.neutral_z) : 0.0;
       const TrackEvidence::State& st = evidence.Update(vectors[i].track_id, frame_index, l);
       r.labels[i] = st.moving ? VectorLabel::kMoving : VectorLabel::kStatic;
       r.p_moving[i] = Sigmoid(st.log_odds);
     }
     evidence.Prune(frame_index);
+    PruneAccumulators(frame_index);
 
     if (r.foe_ideal) {
       const Eigen::Vector2d fd = camera.DistortPixel(*r.foe_ideal);

@@ -25,6 +25,9 @@ void EgoMotionOptions::Check() const {
     fail("stationary_inlier_fraction", "must be in (0, 1]");
   }
   if (min_points < 8) fail("min_points", "must be >= 8");
+  if (!(max_rotation_deg > 0.0 && max_rotation_deg <= 180.0)) {
+    fail("max_rotation_deg", "must be in (0, 180]");
+  }
   if (refinement_iterations < 0) fail("refinement_iterations", "must be >= 0");
   if (!(refinement_huber_px > 0.0)) fail("refinement_huber_px", "must be > 0");
   if (!(max_refinement_shift_px > 0.0)) fail("max_refinement_shift_px", "must be > 0");
@@ -36,86 +39,13 @@ Eigen::Vector2d Derotate(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
   return q.head<2>() / q.z();
 }
 
-EgoMotion EstimateEgoMotion(const Eigen::Matrix3d& K, const std::vector<Eigen::Vector2d>& p0,
-                            const std::vector<Eigen::Vector2d>& p1,
-                            const EgoMotionOptions& options) {
-  options.Check();
-  EgoMotion m;
+// Joint Levenberg-Marquardt refinement of rotation and FOE from m->R, m->foe and m->inlier
+// (see the header), with one re-selection of inliers over all vectors.
+void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
+                   const std::vector<Eigen::Vector2d>& p0, const std::vector<Eigen::Vector2d>& p1,
+                   const EgoMotionOptions& options, EgoMotion* m_out) {
+  EgoMotion& m = *m_out;
   const int n = static_cast<int>(p0.size());
-  m.inlier.assign(n, false);
-  if (n < options.min_points) {
-    m.failure_reason = "too few correspondences for ego-motion (" + std::to_string(n) + ")";
-    return m;
-  }
-  const Eigen::Matrix3d K_inv = K.inverse();
-  const double f = 0.5 * (K(0, 0) + K(1, 1));
-
-  // 1. Stationary test: one rotation for (nearly) everything.
-  std::vector<Eigen::Vector3d> b0(n), b1(n);
-  for (int i = 0; i < n; ++i) {
-    b0[i] = K_inv * p0[i].homogeneous();
-    b1[i] = K_inv * p1[i].homogeneous();
-  }
-  RotationEstimatorOptions rot_opt;
-  rot_opt.inlier_angle_rad = options.stationary_threshold_px / f;
-  const RotationEstimate rot = EstimateRotation(b0, b1, rot_opt);
-  m.rotation_only_fraction = rot.inlier_fraction;
-  if (rot.success && rot.inlier_fraction >= options.stationary_inlier_fraction) {
-    m.R = rot.R;
-    m.stationary = true;
-    m.inlier = rot.inlier;
-    m.num_inliers = rot.num_inliers;
-    m.success = true;
-    return m;
-  }
-
-  // 2. Essential matrix (USAC MAGSAC++) and its decomposition.
-  std::vector<cv::Point2d> c0(n), c1(n);
-  for (int i = 0; i < n; ++i) {
-    c0[i] = {p0[i].x(), p0[i].y()};
-    c1[i] = {p1[i].x(), p1[i].y()};
-  }
-  cv::Mat Kcv(3, 3, CV_64F);
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) Kcv.at<double>(r, c) = K(r, c);
-  }
-  cv::Mat mask;
-  cv::Mat E;
-  try {
-    E = cv::findEssentialMat(c0, c1, Kcv, cv::USAC_MAGSAC, options.ransac_confidence,
-                             options.ransac_threshold_px, options.ransac_max_iterations, mask);
-  } catch (const cv::Exception& e) {
-    m.failure_reason = "essential matrix estimation failed";
-    return m;
-  }
-  if (E.empty() || E.rows < 3 || E.cols != 3) {
-    m.failure_reason = "no essential matrix (degenerate motion or structure)";
-    return m;
-  }
-  E = E.rowRange(0, 3).clone();
-  cv::Mat Rcv, tcv;
-  // The default cheirality distance threshold (50 baselines) discards every point when the
-  // vehicle is slow and the scene far; a point is only "behind" if it triangulates behind.
-  const int good = cv::recoverPose(E, c0, c1, Kcv, Rcv, tcv, 1e6, mask, cv::noArray());
-  if (good < options.min_points) {
-    m.failure_reason = "essential matrix has too few inliers in front of the camera";
-    return m;
-  }
-  Eigen::Vector3d t;
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) m.R(r, c) = Rcv.at<double>(r, c);
-    t(r) = tcv.at<double>(r);
-  }
-  m.direction = (-m.R.transpose() * t).normalized();
-  m.reversing = m.direction.z() < 0.0;
-  for (int i = 0; i < n; ++i) m.inlier[i] = mask.at<unsigned char>(i) != 0;
-  m.num_inliers = good;
-  if (std::abs(m.direction.z()) > 1e-3) {
-    const Eigen::Vector3d q = K * m.direction;
-    m.foe = q.head<2>() / q.z();
-  }
-
-  // 3. Joint refinement of rotation and FOE.
   // Two rounds: the essential matrix's inlier set is biased toward its own (coupled) solution,
   // so after the first round inliers are re-selected by the refined geometric residual over all
   // vectors, and the refinement runs again.
@@ -235,6 +165,135 @@ EgoMotion EstimateEgoMotion(const Eigen::Matrix3d& K, const std::vector<Eigen::V
         count += m.inlier[i];
       }
       m.num_inliers = count;
+    }
+  }
+}
+
+EgoMotion EstimateEgoMotion(const Eigen::Matrix3d& K, const std::vector<Eigen::Vector2d>& p0,
+                            const std::vector<Eigen::Vector2d>& p1, const EgoMotionOptions& options,
+                            std::optional<Eigen::Vector2d> prior_foe) {
+  options.Check();
+  EgoMotion m;
+  const int n = static_cast<int>(p0.size());
+  m.inlier.assign(n, false);
+  if (n < options.min_points) {
+    m.failure_reason = "too few correspondences for ego-motion (" + std::to_string(n) + ")";
+    return m;
+  }
+  const Eigen::Matrix3d K_inv = K.inverse();
+  const double f = 0.5 * (K(0, 0) + K(1, 1));
+
+  // 1. Stationary test: one rotation for (nearly) everything.
+  std::vector<Eigen::Vector3d> b0(n), b1(n);
+  for (int i = 0; i < n; ++i) {
+    b0[i] = K_inv * p0[i].homogeneous();
+    b1[i] = K_inv * p1[i].homogeneous();
+  }
+  RotationEstimatorOptions rot_opt;
+  rot_opt.inlier_angle_rad = options.stationary_threshold_px / f;
+  const RotationEstimate rot = EstimateRotation(b0, b1, rot_opt);
+  m.rotation_only_fraction = rot.inlier_fraction;
+  if (rot.success && rot.inlier_fraction >= options.stationary_inlier_fraction) {
+    m.R = rot.R;
+    m.stationary = true;
+    m.inlier = rot.inlier;
+    m.num_inliers = rot.num_inliers;
+    m.success = true;
+    return m;
+  }
+
+  // 2. Essential matrix (USAC MAGSAC++) and its decomposition.
+  std::vector<cv::Point2d> c0(n), c1(n);
+  for (int i = 0; i < n; ++i) {
+    c0[i] = {p0[i].x(), p0[i].y()};
+    c1[i] = {p1[i].x(), p1[i].y()};
+  }
+  cv::Mat Kcv(3, 3, CV_64F);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) Kcv.at<double>(r, c) = K(r, c);
+  }
+  cv::Mat mask;
+  int best_votes = -1;
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  // MAGSAC++ first; plain RANSAC if it returns nothing plausible (it occasionally converges on
+  // a wrong model when much of the scene is far away).
+  for (const int method : {cv::USAC_MAGSAC, cv::RANSAC}) {
+    cv::Mat E;
+    try {
+      E = cv::findEssentialMat(c0, c1, Kcv, method, options.ransac_confidence,
+                               options.ransac_threshold_px, options.ransac_max_iterations, mask);
+    } catch (const cv::Exception&) {
+      continue;
+    }
+    if (E.empty() || E.rows < 3 || E.cols != 3 || mask.empty()) continue;
+    // Decompose every returned E into its four (R, t) and vote by cheirality, but only among
+    // rotations a vehicle can make in one frame: with a distant scene the cheirality vote is
+    // weak and cv::recoverPose can pick a "twisted pair" solution rotated by tens of degrees.
+    const double max_angle = options.max_rotation_deg * M_PI / 180.0;
+    double best_angle = 0.0;
+    best_votes = -1;
+    for (int k = 0; k + 3 <= E.rows; k += 3) {
+      cv::Mat R1, R2, tc;
+      cv::decomposeEssentialMat(E.rowRange(k, k + 3), R1, R2, tc);
+      for (const cv::Mat& Rc : {R1, R2}) {
+        Eigen::Matrix3d R;
+        for (int r = 0; r < 3; ++r) {
+          for (int c = 0; c < 3; ++c) R(r, c) = Rc.at<double>(r, c);
+        }
+        const double angle = Eigen::AngleAxisd(R).angle();
+        if (angle > max_angle) continue;
+        const Eigen::Vector3d t0(tc.at<double>(0), tc.at<double>(1), tc.at<double>(2));
+        for (double sign : {1.0, -1.0}) {
+          const Eigen::Vector3d tt = sign * t0;
+          int votes = 0;
+          for (int i = 0; i < n; ++i) {
+            if (!mask.at<unsigned char>(i)) continue;
+            // Depths (l0, l1) with l1 b1 = l0 R b0 + t, least squares.
+            Eigen::Matrix<double, 3, 2> A;
+            A.col(0) = R * b0[i];
+            A.col(1) = -b1[i];
+            const Eigen::Vector2d l = (A.transpose() * A).ldlt().solve(-A.transpose() * tt);
+            votes += (l(0) > 0.0 && l(1) > 0.0) ? 1 : 0;
+          }
+          if (votes > best_votes || (votes == best_votes && angle < best_angle)) {
+            best_votes = votes;
+            best_angle = angle;
+            m.R = R;
+            t = tt;
+          }
+        }
+      }
+    }
+    if (best_votes >= options.min_points) break;
+  }
+  if (best_votes < options.min_points) {
+    m.failure_reason = "no essential-matrix solution with a plausible rotation and points in front";
+    return m;
+  }
+  m.direction = (-m.R.transpose() * t).normalized();
+  m.reversing = m.direction.z() < 0.0;
+  for (int i = 0; i < n; ++i) m.inlier[i] = mask.at<unsigned char>(i) != 0;
+  m.num_inliers = best_votes;
+  if (std::abs(m.direction.z()) > 1e-3) {
+    const Eigen::Vector3d q = K * m.direction;
+    m.foe = q.head<2>() / q.z();
+  }
+
+  // 3. Joint refinement, from the essential matrix's solution and, when given, from the
+  // previous frame's FOE with the pure-rotation fit's R: the FOE moves little from frame to
+  // frame, and when the scene is far or the motion slow the essential matrix alone can land on
+  // the wrong side of the bas-relief ambiguity. The start that ends with more inliers wins.
+  RefineJointly(K, K_inv, p0, p1, options, &m);
+  if (prior_foe && prior_foe->allFinite() && m.foe && (*m.foe - *prior_foe).norm() > 10.0) {
+    EgoMotion alt = m;
+    alt.foe = *prior_foe;
+    alt.R = rot.success ? rot.R : m.R;
+    alt.inlier.assign(n, true);
+    RefineJointly(K, K_inv, p0, p1, options, &alt);
+    if (alt.num_inliers > m.num_inliers) {
+      alt.direction = (K_inv * alt.foe->homogeneous()).normalized();
+      if (alt.reversing) alt.direction = -alt.direction;
+      m = alt;
     }
   }
   m.success = true;

@@ -35,8 +35,12 @@ struct EgoMotionOptions {
   int ransac_max_iterations = 1000;
   // Stationary test: the rotation-only model's inlier threshold (pixels) and the fraction of
   // vectors it must explain for the camera to count as not translating.
-  double stationary_threshold_px = 0.4;
+  // ~2.5 sigma of the flow noise of a good LK track (0.2-0.3 px per end point).
+  double stationary_threshold_px = 0.8;
   double stationary_inlier_fraction = 0.8;
+  // Largest inter-frame rotation considered, degrees (a car turning at 90 deg/s at 10 fps
+  // rotates 9 deg per frame). Decompositions of E beyond it are rejected.
+  double max_rotation_deg = 15.0;
   // Fewer correspondences than this: no estimate (>= 8).
   int min_points = 15;
   // Joint rotation + FOE refinement iterations (0 = keep the essential matrix's estimate).
@@ -75,10 +79,11 @@ struct EgoMotion {
   Eigen::Matrix2d foe_covariance = Eigen::Matrix2d::Zero();
 };
 
-// K: ideal pinhole intrinsics; p0, p1: ideal pixels in frames t-1 and t.
+// K: ideal pinhole intrinsics; p0, p1: ideal pixels in frames t-1 and t. prior_foe: the
+// previous frame's FOE (ideal pixels), an extra starting point for the refinement.
 EgoMotion EstimateEgoMotion(const Eigen::Matrix3d& K, const std::vector<Eigen::Vector2d>& p0,
-                            const std::vector<Eigen::Vector2d>& p1,
-                            const EgoMotionOptions& options);
+                            const std::vector<Eigen::Vector2d>& p1, const EgoMotionOptions& options,
+                            std::optional<Eigen::Vector2d> prior_foe = std::nullopt);
 
 // Ideal pixel p1 of frame t mapped to where it would be without the rotation R (the infinite
 // homography K R^T K^-1): after this, static flow is pure translation, radial from the FOE.

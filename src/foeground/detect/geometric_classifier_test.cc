@@ -1,0 +1,244 @@
+#include "foeground/detect/geometric_classifier.h"
+
+#include <random>
+
+#include <gtest/gtest.h>
+#include <Eigen/Geometry>
+
+namespace foeground {
+namespace {
+
+// A world with exact truth: camera 1.5 m above a flat road (world: x right, y down, z forward,
+// road at y = +1.5), yawing at `yaw_rate` rad/frame while driving at `speed_kmh` along its
+// heading, 20 fps. Point sets: road, a parked car's side (static, closer than the road behind
+// it), a lead car moving with us at 95 % of our speed, a pedestrian crossing at 1.5 m/s.
+struct World {
+  Camera camera;
+  double height = 1.5, fps = 20.0, speed_kmh = 40.0, yaw_rate = 0.0;
+  enum Kind { kRoad, kParked, kLead, kPedestrian };
+  struct Point {
+    Eigen::Vector3d X;  // world position at frame 0
+    Kind kind;
+  };
+  std::vector<Point> points;
+
+  World() {
+    camera.width = 1280;
+    camera.height = 720;
+    camera.K << 900, 0, 640, 0, 900, 380, 0, 0, 1;
+    std::mt19937 rng(4);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int i = 0; i < 700; ++i) {
+      points.push_back({{-7 + 14 * u(rng), height, 4 + 50 * u(rng)}, kRoad});
+    }
+    for (int i = 0; i < 60; ++i) {  // parked car: side face at x = 3.5, 8..12 m, 0.3..1.4 m up
+      points.push_back({{3.5, height - 0.3 - 1.1 * u(rng), 8 + 4 * u(rng)}, kParked});
+    }
+    for (int i = 0; i < 60; ++i) {  // lead car: back face 15 m ahead
+      points.push_back({{-0.9 + 1.8 * u(rng), height - 0.3 - 1.1 * u(rng), 15.0}, kLead});
+    }
+    for (int i = 0; i < 40; ++i) {  // pedestrian 10 m ahead, crossing right to left
+      points.push_back(
+          {{2.0 + 0.4 * u(rng), height - 1.7 * u(rng), 10.0 + 0.3 * u(rng)}, kPedestrian});
+    }
+  }
+
+  double Step() const { return speed_kmh / 3.6 / fps; }
+
+  // Camera pose at frame t: position and world->camera rotation.
+  void Pose(int t, Eigen::Vector3d* c, Eigen::Matrix3d* R_cw) const {
+    double yaw = 0.0;
+    Eigen::Vector3d pos = Eigen::Vector3d::Zero();
+    for (int k = 0; k < t; ++k) {
+      pos += Step() * Eigen::Vector3d(std::sin(yaw), 0, std::cos(yaw));
+      yaw += yaw_rate;
+    }
+    *c = pos;
+    *R_cw = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()).toRotationMatrix().transpose();
+  }
+
+  Eigen::Vector3d Position(const Point& p, int t) const {
+    switch (p.kind) {
+      case kLead:
+        return p.X + Eigen::Vector3d(0, 0, 0.95 * Step() * t);
+      case kPedestrian:
+        return p.X + Eigen::Vector3d(-1.5 / fps * t, 0, 0);
+      default:
+        return p.X;
+    }
+  }
+
+  std::optional<Eigen::Vector2d> Project(const Point& p, int t) const {
+    Eigen::Vector3d c;
+    Eigen::Matrix3d R;
+    Pose(t, &c, &R);
+    const Eigen::Vector3d Xc = R * (Position(p, t) - c);
+    if (Xc.z() < 1.0) return std::nullopt;
+    const Eigen::Vector3d q = camera.K * Xc;
+    const Eigen::Vector2d px = q.head<2>() / q.z();
+    if (px.x() < 0 || px.y() < 0 || px.x() >= 1280 || px.y() >= 720) return std::nullopt;
+    return px;
+  }
+
+  std::vector<FlowVector> Vectors(int t, std::vector<Kind>* kinds, std::mt19937* rng) const {
+    std::normal_distribution<double> noise(0.0, 0.2);
+    std::vector<FlowVector> v;
+    kinds->clear();
+    for (size_t i = 0; i < points.size(); ++i) {
+      const auto a = Project(points[i], t - 1), b = Project(points[i], t);
+      if (!a || !b) continue;
+      FlowVector f;
+      f.track_id = static_cast<std::int64_t>(i);
+      f.p0 = *a + Eigen::Vector2d(noise(*rng), noise(*rng));
+      f.p1 = *b + Eigen::Vector2d(noise(*rng), noise(*rng));
+      v.push_back(f);
+      kinds->push_back(points[i].kind);
+    }
+    return v;
+  }
+};
+
+struct Tally {
+  int n[4] = {0, 0, 0, 0}, moving[4] = {0, 0, 0, 0};
+  double Fraction(World::Kind k) const { return n[k] ? static_cast<double>(moving[k]) / n[k] : -1; }
+};
+
+Tally Count(const FrameResult& r, const std::vector<World::Kind>& kinds) {
+  Tally t;
+  for (size_t i = 0; i < kinds.size(); ++i) {
+    ++t.n[kinds[i]];
+    t.moving[kinds[i]] += r.labels[i] == VectorLabel::kMoving;
+  }
+  return t;
+}
+
+GeometricClassifierOptions SparseOnly() {
+  GeometricClassifierOptions o;
+  o.dense = false;  // no images in this test
+  return o;
+}
+
+void RunAndCheck(const World& w) {
+  GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, SparseOnly());
+  std::mt19937 rng(9);
+  std::vector<World::Kind> kinds;
+  FrameResult r;
+  for (int t = 1; t <= 8; ++t) r = c.Classify(t, w.Vectors(t, &kinds, &rng), {}, {});
+  ASSERT_TRUE(r.foe.has_value()) << r.note;
+  ASSERT_TRUE(r.speed_kmh.has_value()) << r.note;
+  // The scale comes from the road only and is exact (no linearisation): within 3 %.
+  EXPECT_NEAR(*r.speed_kmh, w.speed_kmh, 0.03 * w.speed_kmh);
+  const Tally tally = Count(r, kinds);
+  EXPECT_LT(tally.Fraction(World::kRoad), 0.02);
+  // Closer than the road but static: the paper's model flags it, the ground bound must not.
+  EXPECT_LT(tally.Fraction(World::kParked), 0.05);
+  // Moving with us: near-zero flow where the road flows fast. Decidable only well below the
+  // horizon: near it the road's own flow is below noise. The road flows ~ v^2 step / (f h) at
+  // v px below the horizon, so the bound's deficit (70 % of it, the margin) is 1.0 px per frame
+  // at v = 60 px here: 3 noise sigmas in a single frame. Above that the dense mask and the
+  // object region carry the detection.
+  // Crossing: flow off the radial lines, except along the horizon row where crossing motion is
+  // itself radial.
+  const double horizon = r.foe->y();
+  int low[4] = {0, 0, 0, 0}, low_moving[4] = {0, 0, 0, 0};
+  for (size_t i = 0; i < kinds.size(); ++i) {
+    if (r.vectors[i].p0.y() < horizon + 60.0) continue;
+    ++low[kinds[i]];
+    low_moving[kinds[i]] += r.labels[i] == VectorLabel::kMoving;
+  }
+  ASSERT_GT(low[World::kLead], 5);
+  ASSERT_GT(low[World::kPedestrian], 5);
+  EXPECT_GT(low_moving[World::kLead], 0.9 * low[World::kLead]);
+  EXPECT_GT(low_moving[World::kPedestrian], 0.9 * low[World::kPedestrian]);
+  EXPECT_GT(tally.Fraction(World::kLead), 0.25);
+  EXPECT_GT(tally.Fraction(World::kPedestrian), 0.75);
+  // Both movers become objects.
+  int lead_boxes = 0;
+  for (const DetectedObject& o : r.objects) {
+    for (size_t i = 0; i < kinds.size(); ++i) {
+      if (kinds[i] == World::kLead &&
+          o.box.contains(cv::Point(cvRound(r.vectors[i].p1.x()), cvRound(r.vectors[i].p1.y())))) {
+        ++lead_boxes;
+        break;
+      }
+    }
+  }
+  EXPECT_GE(lead_boxes, 1);
+}
+
+TEST(GeometricClassifier, StraightRoadLeadCarPedestrianParkedCar) {
+  World w;
+  RunAndCheck(w);
+}
+
+TEST(GeometricClassifier, TurningDoesNotBreakIt) {
+  World w;
+  w.yaw_rate = 10.0 * M_PI / 180.0 / w.fps;  // 10 deg/s
+  RunAndCheck(w);
+}
+
+TEST(GeometricClassifier, StoppedVehicleUsesStaticCameraLogic) {
+  World w;
+  w.speed_kmh = 0.0;
+  GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, SparseOnly());
+  std::mt19937 rng(3);
+  std::vector<World::Kind> kinds;
+  FrameResult r;
+  for (int t = 1; t <= 4; ++t) r = c.Classify(t, w.Vectors(t, &kinds, &rng), {}, {});
+  EXPECT_TRUE(r.stationary);
+  EXPECT_FALSE(r.foe.has_value());
+  ASSERT_TRUE(r.speed_kmh.has_value());
+  EXPECT_NEAR(*r.speed_kmh, 0.0, 1e-9);
+  const Tally tally = Count(r, kinds);
+  EXPECT_GT(tally.Fraction(World::kPedestrian), 0.9);
+  EXPECT_LT(tally.Fraction(World::kRoad), 0.02);
+}
+
+TEST(GeometricClassifier, ReversingIsContracting) {
+  World w;
+  w.speed_kmh = -8.0;
+  // No pedestrian here: one crossing toward the FOE while we back up slowly moves the way the
+  // contraction does and biases the ego-motion (measured: 30 px FOE error at 8 km/h; see README
+  // "Known weaknesses").
+  std::vector<World::Point> keep;
+  for (const auto& p : w.points) {
+    if (p.kind != World::kPedestrian) keep.push_back(p);
+  }
+  w.points = keep;
+  GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, SparseOnly());
+  std::mt19937 rng(5);
+  std::vector<World::Kind> kinds;
+  FrameResult r;
+  for (int t = 1; t <= 5; ++t) r = c.Classify(t, w.Vectors(t, &kinds, &rng), {}, {});
+  ASSERT_TRUE(r.foe.has_value()) << r.note;
+  EXPECT_TRUE(r.contracting);
+  ASSERT_TRUE(r.speed_kmh.has_value());
+  EXPECT_NEAR(*r.speed_kmh, 8.0, 0.1 * 8.0);  // speed is a magnitude
+  EXPECT_LT(Count(r, kinds).Fraction(World::kRoad), 0.03);
+}
+
+TEST(GeometricClassifier, KnownSpeedEstimatesCameraHeight) {
+  World w;
+  GeometricClassifierOptions o = SparseOnly();
+  o.known_speed_kmh = w.speed_kmh;
+  GeometricClassifier c(w.camera, std::nullopt, w.fps, {1280, 720}, o);
+  std::mt19937 rng(6);
+  std::vector<World::Kind> kinds;
+  FrameResult r;
+  for (int t = 1; t <= 5; ++t) r = c.Classify(t, w.Vectors(t, &kinds, &rng), {}, {});
+  ASSERT_TRUE(r.estimated_camera_height_m.has_value());
+  EXPECT_NEAR(*r.estimated_camera_height_m, w.height, 0.03 * w.height);
+}
+
+TEST(GeometricClassifier, NoVectorsIsDegenerateNotACrash) {
+  const World w;
+  GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, SparseOnly());
+  const FrameResult r = c.Classify(1, {}, {}, {});
+  EXPECT_FALSE(r.foe.has_value());
+  EXPECT_FALSE(r.speed_kmh.has_value());
+  EXPECT_FALSE(r.note.empty());
+  EXPECT_EQ(cv::countNonZero(r.mask), 0);
+}
+
+}  // namespace
+}  // namespace foeground
