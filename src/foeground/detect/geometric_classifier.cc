@@ -57,7 +57,12 @@ void GeometricClassifierOptions::Check() const {
   if (!(dense_min_texture >= 0.0)) fail("dense_min_texture", "must be >= 0");
   if (mask_radius_px < 1) fail("mask_radius_px", "must be >= 1");
   if (min_object_area_px < 0) fail("min_object_area_px", "must be >= 0");
-  if (!(dense_only_area_factor >= 1.0)) fail("dense_only_area_factor", "must be >= 1");
+  if (min_support_tracks < 0) fail("min_support_tracks", "must be >= 0");
+  if (!(support_radius_px >= 0.0)) fail("support_radius_px", "must be >= 0");
+  if (dense_min_tracks < 1) fail("dense_min_tracks", "must be >= 1");
+  if (!(dense_grow_flow_tolerance_px >= 0.0)) fail("dense_grow_flow_tolerance_px", "must be >= 0");
+  if (!(dense_grow_radius_px >= 0.0)) fail("dense_grow_radius_px", "must be >= 0");
+  if (!(dense_max_road_flow_px > 0.0)) fail("dense_max_road_flow_px", "must be > 0");
 }
 
 struct GeometricClassifier::Impl {
@@ -85,7 +90,7 @@ struct GeometricClassifier::Impl {
   // Dense flow.
   cv::Ptr<cv::DISOpticalFlow> dis;
   cv::Size small_size;
-  cv::Mat prev_small, cur_small, flow, texture, zmap, moving_small, dense_full;
+  cv::Mat prev_small, cur_small, flow, texture, zmap, moving_small, grown, dense_full;
   // Per dense-grid pixel: its ideal (undistorted) full-resolution coordinate and the 2x2
   // Jacobian of the undistortion there (distorted flow -> ideal flow), row-major [a b c d].
   std::vector<Eigen::Vector2d> grid_ideal;
@@ -244,7 +249,7 @@ struct GeometricClassifier::Impl {
 
   Evidence Score(const Eigen::Vector2d& p0, const Eigen::Vector2d& d, const Eigen::Vector2d& foe,
                  bool reversing, double sigma_foe, double noise, const GroundPlane* plane,
-                 double step) const {
+                 double step, double max_ground_flow = 1e9) const {
     Evidence ev;
     const Eigen::Vector2d radial = p0 - foe;
     const double rho = radial.norm();
@@ -264,7 +269,7 @@ struct GeometricClassifier::Impl {
     if (plane && step > 0.0 &&
         plane->BelowHorizonPx(camera, p0) > options.ground_min_below_horizon_px) {
       const std::optional<Eigen::Vector2d> g = plane->ExactFlow(camera, p0, step);
-      if (g) {
+      if (g && g->norm() <= max_ground_flow) {
         ev.ground = (1.0 - options.ground_margin) * g->norm() - d_par;
         ev.sys_ground = 0.1 * g->norm();  // road slope / pitch model error, beyond the margin
         ev.has_ground = true;
@@ -437,6 +442,25 @@ struct GeometricClassifier::Impl {
     }
     evidence.Prune(frame_index);
     PruneAccumulators(frame_index);
+    // A moving object shows on more than one feature; a lone "moving" track is far more often
+    // a bad LK match (lane-marking aperture, occlusion edge). Lone movers are reported static.
+    if (options.min_support_tracks > 0) {
+      std::vector<size_t> movers;
+      for (size_t i = 0; i < n; ++i) {
+        if (r.labels[i] == VectorLabel::kMoving) movers.push_back(i);
+      }
+      const double r2 = options.support_radius_px * options.support_radius_px;
+      for (size_t a : movers) {
+        int support = 0;
+        for (size_t b : movers) {
+          if (a != b && (vectors[a].p1 - vectors[b].p1).squaredNorm() <= r2) ++support;
+        }
+        if (support < options.min_support_tracks) {
+          r.labels[a] = VectorLabel::kStatic;
+          r.p_moving[a] = std::min(r.p_moving[a], 0.5);
+        }
+      }
+    }
 
     if (r.foe_ideal) {
       const Eigen::Vector2d fd = camera.DistortPixel(*r.foe_ideal);
@@ -457,29 +481,81 @@ struct GeometricClassifier::Impl {
     const bool have_dense = options.dense && !gray.empty() && scored &&
                             Dense(prev_gray, gray, ego, plane ? &*plane : nullptr, step, sigma_foe);
     if (have_dense) {
-      cv::Mat labels, stats, centroids;
-      const int num =
-          cv::connectedComponentsWithStats(dense_full, labels, stats, centroids, 8, CV_32S);
-      std::vector<bool> keep(num, false);
-      for (const cv::Point& p : moving_points) {
-        if (p.x >= 0 && p.y >= 0 && p.x < size.width && p.y < size.height) {
-          keep[labels.at<int>(p)] = true;
-        }
-      }
-      const double big = options.dense_only_area_factor * options.min_object_area_px;
-      for (int c = 1; c < num; ++c) {
-        if (stats.at<int>(c, cv::CC_STAT_AREA) >= big) keep[c] = true;
-      }
-      keep[0] = false;
-      for (int y = 0; y < size.height; ++y) {
-        const int* lab = labels.ptr<int>(y);
-        unsigned char* out = r.mask.ptr<unsigned char>(y);
-        for (int x = 0; x < size.width; ++x) out[x] = keep[lab[x]] ? 255 : 0;
-      }
+      FuseDense(moving_points);
+      cv::resize(moving_small, dense_full, size, 0, 0, cv::INTER_NEAREST);
+      r.mask = dense_full.clone();
     }
     cv::bitwise_or(r.mask, sparse, r.mask);
     Objects(&r);
     return r;
+  }
+
+  // Turns the per-pixel candidates (moving_small) into object regions, at the dense resolution:
+  //  * a candidate region is kept only if at least `dense_min_tracks` moving tracks end in it
+  //    (dense flow alone is too noisy on weak texture to declare an object);
+  //  * from every moving track the region grows over connected pixels whose dense flow matches
+  //    the track's own (a distant rigid object moves coherently, and its flow jumps at its
+  //    outline), within dense_grow_radius_px of the track. This fills the parts of an object that
+  //    no test can decide by itself (the top of a car ahead at the horizon, a crossing pedestrian's
+  //    radial parts).
+  void FuseDense(const std::vector<cv::Point>& moving_points) {
+    const double sx = static_cast<double>(small_size.width) / size.width;
+    const double sy = static_cast<double>(small_size.height) / size.height;
+    cv::Mat cc;
+    const int num = cv::connectedComponents(moving_small, cc, 8, CV_32S);
+    std::vector<int> seeds_in(num, 0);
+    std::vector<cv::Point> seeds;
+    for (const cv::Point& p : moving_points) {
+      const cv::Point q(std::clamp(static_cast<int>(p.x * sx), 0, small_size.width - 1),
+                        std::clamp(static_cast<int>(p.y * sy), 0, small_size.height - 1));
+      seeds.push_back(q);
+      ++seeds_in[cc.at<int>(q)];
+    }
+    grown.create(small_size, CV_8UC1);
+    grown.setTo(0);
+    for (int y = 0; y < small_size.height; ++y) {
+      const int* c = cc.ptr<int>(y);
+      unsigned char* g = grown.ptr<unsigned char>(y);
+      for (int x = 0; x < small_size.width; ++x) {
+        if (c[x] > 0 && seeds_in[c[x]] >= options.dense_min_tracks) g[x] = 255;
+      }
+    }
+    const int radius = std::max(1, static_cast<int>(options.dense_grow_radius_px * sx));
+    const float tol = static_cast<float>(options.dense_grow_flow_tolerance_px);
+    std::vector<cv::Point> stack;
+    for (const cv::Point& seed : seeds) {
+      stack.assign(1, seed);
+      grown.at<unsigned char>(seed) = 255;
+      // Similarity to the seed's own flow, not the neighbour's: a smooth flow field (the road)
+      // would otherwise let the region creep anywhere.
+      const cv::Vec2f fp = flow.at<cv::Vec2f>(seed);
+      while (!stack.empty()) {
+        const cv::Point p = stack.back();
+        stack.pop_back();
+        static const cv::Point kN[4] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+        for (const cv::Point& dn : kN) {
+          const cv::Point q = p + dn;
+          if (q.x < 0 || q.y < 0 || q.x >= small_size.width || q.y >= small_size.height) continue;
+          if (std::abs(q.x - seed.x) > radius || std::abs(q.y - seed.y) > radius) continue;
+          unsigned char& g = grown.at<unsigned char>(q);
+          if (g) continue;
+          const cv::Vec2f fq = flow.at<cv::Vec2f>(q);
+          if (std::abs(fq[0] - fp[0]) > tol || std::abs(fq[1] - fp[1]) > tol) continue;
+          // Near the FOE everything static has near-zero flow too, so growth needs some
+          // evidence, except in textureless pixels, where DIS's flow is the one propagated from
+          // the object's own edges and the evidence test cannot run.
+          if (zmap.at<float>(q) < options.dense_grow_min_z &&
+              (!options.dense_grow_textureless ||
+               texture.at<float>(q) >= options.dense_min_texture)) {
+            continue;
+          }
+          g = 255;
+          stack.push_back(q);
+        }
+      }
+    }
+    const cv::Mat k3 = cv::getStructuringElement(cv::MORPH_ELLIPSE, {3, 3});
+    cv::morphologyEx(grown, moving_small, cv::MORPH_CLOSE, k3);
   }
 
   // Dense per-pixel evidence into dense_full (full-resolution 8-bit mask). Returns false when
@@ -517,17 +593,17 @@ struct GeometricClassifier::Impl {
         if (ego.stationary) {
           score = dd.norm() / noise;
         } else if (ego.foe) {
-          score = Score(p0, dd, *ego.foe, ego.reversing, sigma_foe, noise, plane, step).z;
+          score = Score(p0, dd, *ego.foe, ego.reversing, sigma_foe, noise, plane, step,
+                        options.dense_max_road_flow_px)
+                      .z;
         }
         z[x] = static_cast<float>(score);
       }
     }
     cv::compare(zmap, options.dense_z, moving_small, cv::CMP_GT);
     const cv::Mat k3 = cv::getStructuringElement(cv::MORPH_ELLIPSE, {3, 3});
-    const cv::Mat k5 = cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5});
     cv::morphologyEx(moving_small, moving_small, cv::MORPH_OPEN, k3);
-    cv::morphologyEx(moving_small, moving_small, cv::MORPH_CLOSE, k5);
-    cv::resize(moving_small, dense_full, size, 0, 0, cv::INTER_NEAREST);
+    cv::morphologyEx(moving_small, moving_small, cv::MORPH_CLOSE, k3);
     return true;
   }
 

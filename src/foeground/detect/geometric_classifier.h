@@ -66,6 +66,10 @@ struct GeometricClassifierOptions {
   // measurement is rejected when farther than gate_sigma from the prediction (after 3 frames).
   double speed_process_noise = 0.08;
   double scale_gate_sigma = 4.0;
+  // A moving track needs this many other moving tracks within support_radius_px (pixels) to
+  // keep its label (0 = no such requirement).
+  int min_support_tracks = 1;
+  double support_radius_px = 50.0;
   // Evidence z-score at which a frame is neutral for a track (see FrameLogOdds).
   double neutral_z = 2.5;
   // Known vehicle speed (e.g. CAN/GPS), km/h; when given, the scale is not estimated but the
@@ -82,12 +86,23 @@ struct GeometricClassifierOptions {
   // to count: DIS propagates flow into textureless areas, where it is a guess.
   double dense_min_texture = 2e-4;
   // Sparse-only fallback / fusion: discs of this radius around moving tracks, pixels (>= 1).
-  int mask_radius_px = 12;
+  int mask_radius_px = 8;
   // Objects smaller than this (full-resolution pixels) are dropped (>= 0).
   int min_object_area_px = 600;
-  // A dense region becomes an object only if it holds a moving track or its area is at least
-  // this many times min_object_area_px.
-  double dense_only_area_factor = 4.0;
+  // A dense candidate region is kept only if this many moving tracks end in it (>= 1).
+  int dense_min_tracks = 2;
+  // Region growing from moving tracks: neighbouring pixels join when their dense flow differs
+  // by less than this (dense-resolution pixels), up to this far from the track (full-res px).
+  double dense_grow_flow_tolerance_px = 0.3;
+  double dense_grow_radius_px = 60.0;
+  // Grown pixels must themselves have at least this much per-pixel evidence (sigmas, >= 0).
+  double dense_grow_min_z = 1.5;
+  // ... except textureless pixels, which may join on flow similarity alone.
+  bool dense_grow_textureless = true;
+  // The per-pixel ground bound is skipped where the road's flow exceeds this (full-res px):
+  // DIS underestimates large displacements on the near road, which would read as "slower than
+  // the road".
+  double dense_max_road_flow_px = 16.0;
 
   void Check() const;
 };

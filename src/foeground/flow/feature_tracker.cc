@@ -47,6 +47,7 @@ void FeatureTracker::Reset() {
   pyramid_.clear();
   points_.clear();
   ids_.clear();
+  velocities_.clear();
   vectors_.clear();
   size_ = cv::Size();
 }
@@ -70,8 +71,13 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
   if (!points_.empty() && !prev_pyramid_.empty()) {
     const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
                                     options_.lk_max_iterations, options_.lk_epsilon);
+    // Constant-velocity prediction as the starting point: near-road flow on a vehicle reaches
+    // tens of pixels, where LK started from zero can lock onto a wrong, repetitive-texture match
+    // that the forward-backward check cannot tell from a right one.
+    forward_.resize(points_.size());
+    for (size_t i = 0; i < points_.size(); ++i) forward_[i] = points_[i] + velocities_[i];
     cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid_, points_, forward_, status_fw_, err_fw_,
-                             window, options_.lk_levels, criteria);
+                             window, options_.lk_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
     // Backward pass starts from the forward result; its own estimate of where the point was.
     backward_ = points_;
     cv::calcOpticalFlowPyrLK(pyramid_, prev_pyramid_, forward_, backward_, status_bw_, err_bw_,
@@ -97,12 +103,14 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
       v.p0 = {points_[i].x, points_[i].y};
       v.p1 = {q.x, q.y};
       vectors_.push_back(v);
+      velocities_[kept] = q - points_[i];
       points_[kept] = q;
       ids_[kept] = ids_[i];
       ++kept;
     }
     points_.resize(kept);
     ids_.resize(kept);
+    velocities_.resize(kept);
   }
   Detect(gray);
   return vectors_;
@@ -182,6 +190,7 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
       for (const cv::Point2f& c : corners) {
         points_.emplace_back(c.x + cell.x, c.y + cell.y);
         ids_.push_back(next_id_++);
+        velocities_.emplace_back(0.0f, 0.0f);
       }
     }
   }

@@ -77,8 +77,9 @@ class FeatureTracker {
   cv::Mat ignore_mask_;
   std::vector<cv::Mat> prev_pyramid_, pyramid_;
   cv::Size size_;
-  std::vector<cv::Point2f> points_;  // live tracks' positions in the last frame
-  std::vector<std::int64_t> ids_;    // their ids
+  std::vector<cv::Point2f> points_;      // live tracks' positions in the last frame
+  std::vector<std::int64_t> ids_;        // their ids
+  std::vector<cv::Point2f> velocities_;  // their last displacement (LK initial guess)
   std::int64_t next_id_ = 0;
   std::vector<FlowVector> vectors_;
   // Scratch buffers reused across frames.
