@@ -1,7 +1,13 @@
-# End-to-end tests of the command-line tool on the shipped sample.
+# End-to-end tests of the command-line tool (shipped sample, tiny synthetic sequences).
 foeground_test(cli_run_test cli_run_test.cc)
 if(TARGET cli_run_test)
   target_compile_definitions(cli_run_test PRIVATE
     FOEGROUND_CLI="$<TARGET_FILE:foeground_cli>")
   add_dependencies(cli_run_test foeground_cli)
+endif()
+foeground_test(cli_compare_test cli_compare_test.cc)
+if(TARGET cli_compare_test)
+  target_compile_definitions(cli_compare_test PRIVATE
+    FOEGROUND_CLI="$<TARGET_FILE:foeground_cli>")
+  add_dependencies(cli_compare_test foeground_cli)
 endif()
