@@ -8,6 +8,8 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include "foeground/core/stopwatch.h"
+
 namespace foeground {
 
 void FeatureTrackerOptions::Check() const {
@@ -63,9 +65,12 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
   if (gray.size() != size_) Reset();
   size_ = gray.size();
   vectors_.clear();
+  timings_ = FeatureTrackerTimings();
+  Stopwatch watch;
   const cv::Size window(options_.lk_window_px, options_.lk_window_px);
   std::swap(prev_pyramid_, pyramid_);
   cv::buildOpticalFlowPyramid(gray, pyramid_, window, options_.lk_levels, true);
+  timings_.pyramid_ms = watch.LapMs();
 
   if (!points_.empty() && !prev_pyramid_.empty()) {
     const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
@@ -104,7 +109,9 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
     points_.resize(kept);
     ids_.resize(kept);
   }
+  timings_.lk_ms = watch.LapMs();
   Detect(gray);
+  timings_.detect_ms = watch.LapMs();
   return vectors_;
 }
 

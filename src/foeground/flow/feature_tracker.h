@@ -53,6 +53,16 @@ struct FeatureTrackerOptions {
   void Check() const;
 };
 
+// Where the last Track() call spent its time, milliseconds (steady clock).
+struct FeatureTrackerTimings {
+  // Image pyramid of the new frame (cv::buildOpticalFlowPyramid).
+  double pyramid_ms = 0.0;
+  // Forward and backward pyramidal LK and the track checks (0 without live tracks).
+  double lk_ms = 0.0;
+  // Topping up the grid cells with new features (0 when every cell had enough).
+  double detect_ms = 0.0;
+};
+
 // Grid-spread Shi-Tomasi / FAST features tracked frame to frame with pyramidal LK and a
 // forward-backward check. Track ids are stable while a feature is tracked. Pyramids are built
 // once per frame and reused as the "previous" pyramid of the next pair.
@@ -69,6 +79,8 @@ class FeatureTracker {
 
   void Reset();
   int num_live_tracks() const { return static_cast<int>(points_.size()); }
+  // Stage times of the last Track() call (always measured: three clock reads per frame).
+  const FeatureTrackerTimings& last_timings() const { return timings_; }
 
  private:
   void Detect(const cv::Mat& gray);
@@ -86,6 +98,7 @@ class FeatureTracker {
   std::vector<unsigned char> status_fw_, status_bw_;
   std::vector<float> err_fw_, err_bw_;
   cv::Mat occupancy_;
+  FeatureTrackerTimings timings_;
 };
 
 }  // namespace foeground
