@@ -8,6 +8,7 @@
 #include <Eigen/LU>
 #include <opencv2/imgproc.hpp>
 
+#include "foeground/core/stopwatch.h"
 #include "foeground/estimators/statistics.h"
 
 namespace foeground {
@@ -211,6 +212,7 @@ struct GeometricClassifier::Impl {
 
   FrameResult Classify(int frame_index, const std::vector<FlowVector>& vectors,
                        const cv::Mat& prev_gray, const cv::Mat& gray, GeometricReport* report) {
+    Stopwatch watch;
     FrameResult r;
     r.frame_index = frame_index;
     r.vectors = vectors;
@@ -221,6 +223,8 @@ struct GeometricClassifier::Impl {
     GeometricReport local;
     GeometricReport& rep = report ? *report : local;
     rep.z.assign(n, 0.0);
+    rep.timings = ClassifierTimings();
+    rep.timings.classification_ms = watch.LapMs();  // result set-up
 
     std::vector<Eigen::Vector2d> p0(n), p1(n);
     for (size_t i = 0; i < n; ++i) {
@@ -234,6 +238,7 @@ struct GeometricClassifier::Impl {
 
     std::vector<Eigen::Vector2d> d(n);
     for (size_t i = 0; i < n; ++i) d[i] = Derotate(K, K_inv, ego.R, p1[i]) - p0[i];
+    rep.timings.ego_motion_ms = watch.LapMs();
 
     std::optional<GroundPlane> plane;
     double step = 0.0;  // camera displacement per frame in units of the camera height
@@ -360,6 +365,8 @@ struct GeometricClassifier::Impl {
                   : *r.foe_ideal;
     }
 
+    rep.timings.classification_ms += watch.LapMs();
+
     // Masks and objects.
     cv::Mat sparse = cv::Mat::zeros(size, CV_8UC1);
     std::vector<cv::Point> moving_points;
@@ -369,8 +376,10 @@ struct GeometricClassifier::Impl {
       cv::circle(sparse, p, options.mask_radius_px, 255, cv::FILLED);
       moving_points.push_back(p);
     }
+    rep.timings.masks_ms = watch.LapMs();
     const bool have_dense = options.dense && !gray.empty() && scored &&
                             Dense(prev_gray, gray, ego, plane ? &*plane : nullptr, step, sigma_foe);
+    rep.timings.dense_ms = watch.LapMs();
     if (have_dense) {
       cv::Mat labels, stats, centroids;
       const int num =
@@ -394,6 +403,7 @@ struct GeometricClassifier::Impl {
     }
     cv::bitwise_or(r.mask, sparse, r.mask);
     Objects(&r);
+    rep.timings.masks_ms += watch.LapMs();
     return r;
   }
 

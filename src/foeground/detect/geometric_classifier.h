@@ -9,6 +9,7 @@
 
 #include "foeground/core/camera.h"
 #include "foeground/detect/frame_result.h"
+#include "foeground/detect/stage_timings.h"
 #include "foeground/detect/track_evidence.h"
 #include "foeground/estimators/ego_motion.h"
 #include "foeground/geometry/ground_plane.h"
@@ -98,6 +99,7 @@ struct GeometricReport {
   int num_road_vectors = 0;
   std::optional<double> measured_step_per_height;  // this frame's raw scale measurement
   std::vector<double> z;                           // per-vector evidence score
+  ClassifierTimings timings;                       // where Classify spent its time
 };
 
 class GeometricClassifier {

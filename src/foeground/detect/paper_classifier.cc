@@ -8,6 +8,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "foeground/core/stopwatch.h"
 #include "foeground/estimators/statistics.h"
 
 namespace foeground {
@@ -61,6 +62,7 @@ PaperClassifier::PaperClassifier(const Camera& camera, std::optional<double> cam
 
 FrameResult PaperClassifier::Classify(const std::vector<FlowVector>& vectors,
                                       PaperClassifierReport* report) const {
+  Stopwatch watch;
   FrameResult result;
   result.vectors = vectors;
   result.mask = cv::Mat::zeros(size_, CV_8UC1);
@@ -79,10 +81,18 @@ FrameResult PaperClassifier::Classify(const std::vector<FlowVector>& vectors,
   PaperClassifierReport local;
   PaperClassifierReport& rep = report ? *report : local;
   rep.foe = EstimateFoe(p0, p1, options_.foe);
-  if (!rep.foe.success) {
-    result.note = "no FOE: " + rep.foe.failure_reason;
+  rep.timings = ClassifierTimings();
+  rep.timings.ego_motion_ms = watch.LapMs();
+  // Every exit below goes through the mask; the time before it is classification.
+  auto mask = [&]() {
+    rep.timings.classification_ms = watch.LapMs();
     MaskFromMovingVectors(result.vectors, result.labels, options_.mask_radius_px,
                           options_.min_object_vectors, &result);
+    rep.timings.masks_ms = watch.LapMs();
+  };
+  if (!rep.foe.success) {
+    result.note = "no FOE: " + rep.foe.failure_reason;
+    mask();
     return result;
   }
   for (size_t i = 0; i < n; ++i) {
@@ -99,8 +109,7 @@ FrameResult PaperClassifier::Classify(const std::vector<FlowVector>& vectors,
                                       rep.foe.contracting, height, fps, options_.model);
   if (!rep.model.success) {
     result.note = "no ground-flow model: " + rep.model.failure_reason;
-    MaskFromMovingVectors(result.vectors, result.labels, options_.mask_radius_px,
-                          options_.min_object_vectors, &result);
+    mask();
     return result;
   }
 
@@ -117,8 +126,7 @@ FrameResult PaperClassifier::Classify(const std::vector<FlowVector>& vectors,
   }
   if (candidates.empty()) {
     result.note = "no flow vectors on the road below the horizon: no scale";
-    MaskFromMovingVectors(result.vectors, result.labels, options_.mask_radius_px,
-                          options_.min_object_vectors, &result);
+    mask();
     return result;
   }
   std::mt19937 rng(options_.sampling_seed);
@@ -153,8 +161,7 @@ FrameResult PaperClassifier::Classify(const std::vector<FlowVector>& vectors,
       result.labels[i] = VectorLabel::kMoving;
     }
   }
-  MaskFromMovingVectors(result.vectors, result.labels, options_.mask_radius_px,
-                        options_.min_object_vectors, &result);
+  mask();
   return result;
 }
 

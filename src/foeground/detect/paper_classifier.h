@@ -7,6 +7,7 @@
 
 #include "foeground/core/camera.h"
 #include "foeground/detect/frame_result.h"
+#include "foeground/detect/stage_timings.h"
 #include "foeground/estimators/foe_estimator.h"
 #include "foeground/geometry/ground_plane.h"
 
@@ -67,6 +68,8 @@ struct PaperClassifierReport {
   FoeEstimate foe;
   GroundFlowModel model;
   int num_scale_samples = 0;
+  // Where Classify spent its time (no dense stage in this mode).
+  ClassifierTimings timings;
 };
 
 class PaperClassifier {

@@ -4,6 +4,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "foeground/core/stopwatch.h"
+
 namespace foeground {
 
 DetectionMode ParseDetectionMode(const std::string& name) {
@@ -48,7 +50,9 @@ void Pipeline::Reset() {
   have_previous_ = false;
 }
 
-FrameResult Pipeline::Process(const cv::Mat& frame) {
+FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings) {
+  const Stopwatch total;
+  Stopwatch watch;
   if (frame.empty() || frame.depth() != CV_8U) {
     throw std::invalid_argument("Pipeline::Process needs a non-empty 8-bit image");
   }
@@ -67,18 +71,38 @@ FrameResult Pipeline::Process(const cv::Mat& frame) {
   } else {
     frame.copyTo(gray_);
   }
+  const double gray_ms = watch.LapMs();
   const std::vector<FlowVector>& vectors = tracker_.Track(gray_);
   FrameResult result;
+  // The classifiers time themselves into their reports (filled either way, so asking costs
+  // nothing extra).
+  ClassifierTimings classifier;
   if (!have_previous_) {
     result.mask = cv::Mat::zeros(size_, CV_8UC1);
     result.note = "first frame: no flow";
   } else if (paper_) {
-    result = paper_->Classify(vectors);
+    PaperClassifierReport report;
+    result = paper_->Classify(vectors, &report);
+    classifier = report.timings;
   } else {
-    result = geometric_->Classify(frame_index_, vectors, prev_gray_, gray_);
+    GeometricReport report;
+    result = geometric_->Classify(frame_index_, vectors, prev_gray_, gray_, &report);
+    classifier = report.timings;
+  }
+  if (timings) {
+    const FeatureTrackerTimings& tracker = tracker_.last_timings();
+    timings->gray_ms = gray_ms;
+    timings->tracking_ms = tracker.pyramid_ms + tracker.lk_ms;
+    timings->detection_ms = tracker.detect_ms;
+    timings->ego_motion_ms = classifier.ego_motion_ms;
+    timings->classification_ms = classifier.classification_ms;
+    timings->dense_ms = classifier.dense_ms;
+    timings->masks_ms = classifier.masks_ms;
+    timings->classified = have_previous_;
   }
   result.frame_index = frame_index_++;
   have_previous_ = true;
+  if (timings) timings->total_ms = total.ElapsedMs();
   return result;
 }
 

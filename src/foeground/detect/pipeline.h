@@ -10,6 +10,7 @@
 #include "foeground/detect/frame_result.h"
 #include "foeground/detect/geometric_classifier.h"
 #include "foeground/detect/paper_classifier.h"
+#include "foeground/detect/stage_timings.h"
 #include "foeground/flow/feature_tracker.h"
 
 namespace foeground {
@@ -41,8 +42,9 @@ class Pipeline {
            cv::Size image_size, const PipelineOptions& options, cv::Mat ignore_mask = cv::Mat());
 
   // Processes the next frame (8-bit BGR or grayscale of image_size). The first frame, and a
-  // frame after Reset(), has no flow: no FOE, empty mask.
-  FrameResult Process(const cv::Mat& frame);
+  // frame after Reset(), has no flow: no FOE, empty mask. When `timings` is given it receives
+  // where the call spent its time; the result is the same either way.
+  FrameResult Process(const cv::Mat& frame, PipelineTimings* timings = nullptr);
 
   // Forgets the previous frame (e.g. after a gap in the input).
   void Reset();

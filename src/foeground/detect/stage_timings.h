@@ -1,0 +1,39 @@
+#pragma once
+
+namespace foeground {
+
+// Where a classifier spent its time on one frame, milliseconds (steady clock). Every stage is
+// timed back to back, so the fields add up to the whole Classify call.
+struct ClassifierTimings {
+  // Undistortion of the vectors and the ego-motion estimate (geometric: essential matrix,
+  // refinement, de-rotation; paper: the leave-one-out FOE).
+  double ego_motion_ms = 0.0;
+  // Everything that turns the motion into labels: scale, per-vector evidence, temporal
+  // evidence (geometric); ground-flow model, scale sampling, labels (paper).
+  double classification_ms = 0.0;
+  // Dense masks (geometric mode with dense masks only): DIS flow, per-pixel evidence, morphology.
+  double dense_ms = 0.0;
+  // Sparse masks, fusion with the dense mask, connected components, objects.
+  double masks_ms = 0.0;
+};
+
+// Where Pipeline::Process spent its time on one frame, milliseconds (steady clock).
+struct PipelineTimings {
+  // Colour to grayscale conversion.
+  double gray_ms = 0.0;
+  // Image pyramid and forward-backward pyramidal LK.
+  double tracking_ms = 0.0;
+  // Feature detection topping up the grid.
+  double detection_ms = 0.0;
+  // The classifier's stages (zero on a frame without a previous one).
+  double ego_motion_ms = 0.0;
+  double classification_ms = 0.0;
+  double dense_ms = 0.0;
+  double masks_ms = 0.0;
+  // The whole Process call; the stages above leave out only bookkeeping (a few microseconds).
+  double total_ms = 0.0;
+  // False on a frame without a previous one (first frame, after Reset()): nothing classified.
+  bool classified = false;
+};
+
+}  // namespace foeground
