@@ -45,7 +45,7 @@ function(foeground_test name)
 endfunction()
 
 # Modules in dependency order (docs/architecture.md).
-foreach(module core estimators flow geometry detect baselines io synth eval)
+foreach(module core estimators flow geometry detect baselines io synth eval bench)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/foeground/${module}/CMakeLists.txt)
     add_subdirectory(src/foeground/${module})
   endif()

@@ -19,5 +19,6 @@ void RegisterRun(CLI::App& app);
 void RegisterCalibrate(CLI::App& app);
 void RegisterSynth(CLI::App& app);
 void RegisterEval(CLI::App& app);
+void RegisterBench(CLI::App& app);
 
 }  // namespace foeground::tools

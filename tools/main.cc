@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   foeground::tools::RegisterCalibrate(app);
   foeground::tools::RegisterSynth(app);
   foeground::tools::RegisterEval(app);
+  foeground::tools::RegisterBench(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {

@@ -1,0 +1,410 @@
+#include "foeground/bench/bench.h"
+
+#include <sys/resource.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "foeground/core/stopwatch.h"
+#include "foeground/estimators/statistics.h"
+#include "foeground/io/calibration.h"
+#include "foeground/io/frame_source.h"
+
+namespace foeground::bench {
+namespace {
+
+std::string SizeText(cv::Size size) {
+  return std::to_string(size.width) + "x" + std::to_string(size.height);
+}
+
+// Per-frame samples of every stage, in the order the tables print them.
+struct Samples {
+  std::vector<double> decode, resize, gray, tracking, detection, ego, classification, dense, masks,
+      frame;
+};
+
+StageStats Stats(const std::string& name, const std::vector<double>& ms) {
+  StageStats s;
+  s.name = name;
+  if (ms.empty()) return s;
+  double sum = 0.0;
+  for (double v : ms) sum += v;
+  s.mean_ms = sum / static_cast<double>(ms.size());
+  s.p95_ms = Percentile(ms, 95.0);
+  return s;
+}
+
+// Reads the next frame, re-opening the input at its end. Counts the openings in *passes.
+bool ReadLooping(const std::string& input, std::unique_ptr<FrameSource>* source, int* passes,
+                 cv::Mat* frame) {
+  if (*source && (*source)->Read(frame)) return true;
+  if (*source && !(*source)->error().empty()) throw std::runtime_error((*source)->error());
+  *source = FrameSource::Open(input);
+  ++*passes;
+  if ((*source)->Read(frame)) return true;
+  throw std::runtime_error((*source)->error().empty() ? input + ": no frame could be read"
+                                                      : (*source)->error());
+}
+
+}  // namespace
+
+void BenchOptions::Check() const {
+  if (input.empty()) throw std::invalid_argument("BenchOptions.input must not be empty");
+  if (frames < 2) throw std::invalid_argument("BenchOptions.frames must be >= 2");
+  if (camera_height_m && !(*camera_height_m > 0.0)) {
+    throw std::invalid_argument("BenchOptions.camera_height_m must be > 0");
+  }
+  if (fps && !(*fps > 0.0)) throw std::invalid_argument("BenchOptions.fps must be > 0");
+  if (resize && (resize->width < 16 || resize->height < 16)) {
+    throw std::invalid_argument("BenchOptions.resize must be at least 16x16");
+  }
+  pipeline.Check();
+}
+
+Camera ScaleCamera(const Camera& camera, cv::Size size) {
+  if (camera.width <= 0 || camera.height <= 0) {
+    throw std::invalid_argument("ScaleCamera: the camera's image size is unknown");
+  }
+  const double sx = static_cast<double>(size.width) / camera.width;
+  const double sy = static_cast<double>(size.height) / camera.height;
+  Camera out = camera;
+  // Pixel centres: x_new + 0.5 = (x_old + 0.5) * s.
+  out.K(0, 0) *= sx;
+  out.K(0, 1) *= sx;
+  out.K(0, 2) = (camera.K(0, 2) + 0.5) * sx - 0.5;
+  out.K(1, 1) *= sy;
+  out.K(1, 2) = (camera.K(1, 2) + 0.5) * sy - 0.5;
+  out.width = size.width;
+  out.height = size.height;
+  return out;
+}
+
+double PeakRssMb() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) {
+      return std::strtod(line.c_str() + 6, nullptr) / 1024.0;  // kB
+    }
+  }
+  rusage usage{};
+  if (getrusage(RUSAGE_SELF, &usage) != 0) return 0.0;
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // kB on Linux
+}
+
+bool ResetPeakRss() {
+  std::ofstream clear("/proc/self/clear_refs");
+  if (!clear) return false;
+  clear << "5";
+  clear.flush();
+  return static_cast<bool>(clear);
+}
+
+MachineInfo GetMachineInfo() {
+  MachineInfo m;
+  m.cpus = std::thread::hardware_concurrency();
+  double load[3];
+  if (getloadavg(load, 3) == 3) {
+    m.load1 = load[0];
+    m.load5 = load[1];
+    m.load15 = load[2];
+  }
+  const std::time_t now = std::time(nullptr);
+  std::tm local{};
+  localtime_r(&now, &local);
+  char text[64];
+  std::strftime(text, sizeof(text), "%Y-%m-%d %H:%M:%S %Z", &local);
+  m.date = text;
+  return m;
+}
+
+BenchResult RunBench(const BenchOptions& options) {
+  options.Check();
+  BenchResult result;
+  result.input = options.input;
+  result.mode = DetectionModeName(options.pipeline.mode);
+  result.dense =
+      options.pipeline.mode == DetectionMode::kGeometric && options.pipeline.geometric.dense;
+  result.max_features = options.pipeline.tracker.max_features;
+  result.opencv_threads = cv::getNumThreads();
+
+  // The first frame decides the size; it is read again (and timed) by the loop below.
+  std::unique_ptr<FrameSource> source = FrameSource::Open(options.input);
+  cv::Mat frame;
+  if (!source->Read(&frame)) {
+    throw std::runtime_error(source->error().empty() ? options.input + ": no frame could be read"
+                                                     : source->error());
+  }
+  result.native_size = frame.size();
+  const std::optional<double> source_fps = source->fps();
+  source.reset();
+  const bool resize = options.resize && *options.resize != result.native_size;
+  result.size = resize ? *options.resize : result.native_size;
+
+  // Camera, height and frame rate exactly as `foeground run` derives them.
+  Camera camera;
+  if (!options.calib.empty()) {
+    camera = LoadCalibration(options.calib).camera;
+    if (camera.width != result.native_size.width || camera.height != result.native_size.height) {
+      throw std::runtime_error(options.calib + ": calibration is for " +
+                               std::to_string(camera.width) + "x" + std::to_string(camera.height) +
+                               " images but " + options.input + " is " +
+                               SizeText(result.native_size));
+    }
+  } else {
+    camera = Camera::Approximate(result.native_size.width, result.native_size.height);
+  }
+  if (options.camera_height_m) camera.camera_height_m = options.camera_height_m;
+  if (options.fps) camera.fps = options.fps;
+  camera.Check();
+  if (resize) camera = ScaleCamera(camera, result.size);
+  const std::optional<double> fps = camera.fps ? camera.fps : source_fps;
+  const std::optional<double> height =
+      options.calib.empty() ? std::nullopt : camera.camera_height_m;
+
+  cv::Mat ignore;
+  if (!options.ignore_mask.empty()) {
+    ignore = cv::imread(options.ignore_mask, cv::IMREAD_GRAYSCALE);
+    if (ignore.empty()) throw std::runtime_error(options.ignore_mask + ": unreadable mask image");
+    if (ignore.size() != result.native_size) {
+      throw std::runtime_error(options.ignore_mask + ": mask is " + SizeText(ignore.size()) +
+                               " but frames are " + SizeText(result.native_size));
+    }
+    if (resize) cv::resize(ignore, ignore, result.size, 0, 0, cv::INTER_NEAREST);
+  }
+
+  Pipeline pipeline(camera, height, fps, result.size, options.pipeline, ignore);
+  result.peak_rss_is_per_run = ResetPeakRss();
+
+  Samples samples;
+  cv::Mat resized;
+  double vectors = 0.0;
+  const Stopwatch wall;
+  while (result.frames < options.frames) {
+    Stopwatch watch;
+    const int passes_before = result.passes;
+    ReadLooping(options.input, &source, &result.passes, &frame);
+    const double decode_ms = watch.LapMs();
+    if (frame.size() != result.native_size) {
+      throw std::runtime_error(
+          options.input + ": frame " + std::to_string(source->next_index() - 1) + " is " +
+          SizeText(frame.size()) + ", expected " + SizeText(result.native_size));
+    }
+    // The jump from the last frame back to the first is not motion.
+    if (result.passes != passes_before && result.frames > 0) pipeline.Reset();
+    double resize_ms = 0.0;
+    const cv::Mat* input = &frame;
+    if (resize) {
+      const bool shrink = result.size.area() < result.native_size.area();
+      cv::resize(frame, resized, result.size, 0, 0, shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
+      input = &resized;
+      resize_ms = watch.LapMs();
+    }
+    PipelineTimings t;
+    const FrameResult r = pipeline.Process(*input, &t);
+    const double frame_ms = decode_ms + resize_ms + watch.LapMs();
+    ++result.frames;
+    // Frames without a previous frame skip classification: their stage times would only dilute
+    // the per-stage figures. They still count in the end-to-end rate.
+    if (!t.classified) continue;
+    ++result.classified_frames;
+    vectors += static_cast<double>(r.vectors.size());
+    samples.decode.push_back(decode_ms);
+    samples.resize.push_back(resize_ms);
+    samples.gray.push_back(t.gray_ms);
+    samples.tracking.push_back(t.tracking_ms);
+    samples.detection.push_back(t.detection_ms);
+    samples.ego.push_back(t.ego_motion_ms);
+    samples.classification.push_back(t.classification_ms);
+    samples.dense.push_back(t.dense_ms);
+    samples.masks.push_back(t.masks_ms);
+    samples.frame.push_back(frame_ms);
+  }
+  result.wall_s = wall.ElapsedMs() / 1000.0;
+  result.frames_per_s = result.wall_s > 0.0 ? result.frames / result.wall_s : 0.0;
+  result.mean_vectors = result.classified_frames > 0 ? vectors / result.classified_frames : 0.0;
+  result.peak_rss_mb = PeakRssMb();
+
+  result.stages.push_back(Stats("decode", samples.decode));
+  if (resize) result.stages.push_back(Stats("resize", samples.resize));
+  result.stages.push_back(Stats("gray", samples.gray));
+  result.stages.push_back(Stats("tracking", samples.tracking));
+  result.stages.push_back(Stats("detection", samples.detection));
+  result.stages.push_back(Stats("ego-motion", samples.ego));
+  result.stages.push_back(Stats("classification", samples.classification));
+  result.stages.push_back(Stats("dense", samples.dense));
+  result.stages.push_back(Stats("masks/objects", samples.masks));
+  result.stages.push_back(Stats("frame", samples.frame));
+  return result;
+}
+
+std::vector<int> DefaultSweepFeatures() { return {250, 500, 1000, 2000, 4000}; }
+
+std::vector<cv::Size> DefaultSweepSizes() {
+  return {{640, 360}, {960, 540}, {1280, 720}, {1920, 1080}};
+}
+
+std::vector<SweepRow> RunSweep(const BenchOptions& options, const std::vector<int>& features,
+                               const std::vector<cv::Size>& sizes) {
+  std::vector<SweepRow> rows;
+  for (int n : features) {
+    BenchOptions o = options;
+    o.pipeline.tracker.max_features = n;
+    rows.push_back({"features", RunBench(o)});
+  }
+  for (const cv::Size& size : sizes) {
+    BenchOptions o = options;
+    o.resize = size;
+    rows.push_back({"resolution", RunBench(o)});
+  }
+  return rows;
+}
+
+namespace {
+
+std::string Format(const char* format, double a) {
+  char text[64];
+  std::snprintf(text, sizeof(text), format, a);
+  return text;
+}
+
+std::string Pad(const std::string& s, size_t width) {
+  return s.size() >= width ? s : s + std::string(width - s.size(), ' ');
+}
+
+std::string PadLeft(const std::string& s, size_t width) {
+  return s.size() >= width ? s : std::string(width - s.size(), ' ') + s;
+}
+
+std::string ModeText(const BenchResult& r) {
+  return r.mode + (r.mode == "geometric" ? (r.dense ? " (dense)" : " (no dense)") : "");
+}
+
+const StageStats* FindStage(const BenchResult& r, const std::string& name) {
+  for (const StageStats& s : r.stages) {
+    if (s.name == name) return &s;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+std::string FormatBenchResult(const BenchResult& r) {
+  std::ostringstream out;
+  out << r.input << ": " << ModeText(r) << ", " << SizeText(r.size);
+  if (r.size != r.native_size) out << " (resized from " << SizeText(r.native_size) << ")";
+  out << ", max_features " << r.max_features << ", " << r.frames << " frames (" << r.passes
+      << (r.passes == 1 ? " pass" : " passes") << ", " << r.classified_frames
+      << " with flow), OpenCV threads " << r.opencv_threads << "\n";
+  out << Pad("stage", 16) << PadLeft("mean ms", 10) << PadLeft("p95 ms", 10) << "\n";
+  for (const StageStats& s : r.stages) {
+    out << Pad(s.name, 16) << PadLeft(Format("%.3f", s.mean_ms), 10)
+        << PadLeft(Format("%.3f", s.p95_ms), 10) << "\n";
+  }
+  out << "end to end: " << Format("%.1f", r.frames_per_s) << " frames/s (" << r.frames
+      << " frames in " << Format("%.2f", r.wall_s) << " s, decode included)\n";
+  out << "flow vectors per frame: " << Format("%.0f", r.mean_vectors) << "\n";
+  out << "peak resident memory: " << Format("%.1f", r.peak_rss_mb) << " MB"
+      << (r.peak_rss_is_per_run ? "" : " (process peak: could not be reset before the run)")
+      << "\n";
+  return out.str();
+}
+
+std::string FormatSweep(const std::vector<SweepRow>& rows) {
+  std::ostringstream out;
+  if (!rows.empty()) {
+    out << "sweep: " << ModeText(rows[0].result) << ", " << rows[0].result.frames
+        << " frames per row; ms = mean per frame\n";
+  }
+  static const char* const kColumns[] = {
+      "tracking", "detection", "ego-motion", "classification", "dense", "masks/objects", "frame"};
+  out << Pad("axis", 11) << Pad("size", 10) << PadLeft("features", 9) << PadLeft("vectors", 8);
+  for (const char* c : kColumns) out << PadLeft(c, 15);
+  out << PadLeft("frames/s", 10) << PadLeft("peak MB", 9) << "\n";
+  for (const SweepRow& row : rows) {
+    const BenchResult& r = row.result;
+    out << Pad(row.axis, 11) << Pad(SizeText(r.size), 10)
+        << PadLeft(std::to_string(r.max_features), 9) << PadLeft(Format("%.0f", r.mean_vectors), 8);
+    for (const char* c : kColumns) {
+      const StageStats* s = FindStage(r, c);
+      out << PadLeft(s ? Format("%.2f", s->mean_ms) : "-", 15);
+    }
+    out << PadLeft(Format("%.1f", r.frames_per_s), 10)
+        << PadLeft(Format("%.0f", r.peak_rss_mb) + (r.peak_rss_is_per_run ? "" : "*"), 9) << "\n";
+  }
+  return out.str();
+}
+
+std::string FormatMachine(const MachineInfo& m) {
+  std::ostringstream out;
+  out << "machine: " << m.cpus << " logical CPUs, load average ";
+  if (m.load1) {
+    out << Format("%.2f", *m.load1) << " " << Format("%.2f", *m.load5) << " "
+        << Format("%.2f", *m.load15);
+  } else {
+    out << "unknown";
+  }
+  out << ", " << m.date << "\n";
+  return out.str();
+}
+
+nlohmann::json BenchResultToJson(const BenchResult& r) {
+  nlohmann::json stages = nlohmann::json::object();
+  for (const StageStats& s : r.stages) {
+    stages[s.name] = {{"mean_ms", s.mean_ms}, {"p95_ms", s.p95_ms}};
+  }
+  return {{"input", r.input},
+          {"mode", r.mode},
+          {"dense", r.dense},
+          {"size", {r.size.width, r.size.height}},
+          {"native_size", {r.native_size.width, r.native_size.height}},
+          {"max_features", r.max_features},
+          {"frames", r.frames},
+          {"classified_frames", r.classified_frames},
+          {"passes", r.passes},
+          {"opencv_threads", r.opencv_threads},
+          {"stages", stages},
+          {"wall_s", r.wall_s},
+          {"frames_per_s", r.frames_per_s},
+          {"mean_vectors", r.mean_vectors},
+          {"peak_rss_mb", r.peak_rss_mb},
+          {"peak_rss_is_per_run", r.peak_rss_is_per_run}};
+}
+
+nlohmann::json BenchReportToJson(const BenchResult* run, const std::vector<SweepRow>* sweep,
+                                 const MachineInfo& machine) {
+  auto optional = [](const std::optional<double>& v) {
+    return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+  };
+  nlohmann::json j;
+  j["machine"] = {{"cpus", machine.cpus},
+                  {"load_average",
+                   {optional(machine.load1), optional(machine.load5), optional(machine.load15)}},
+                  {"date", machine.date}};
+  j["run"] = run ? BenchResultToJson(*run) : nlohmann::json(nullptr);
+  if (sweep) {
+    nlohmann::json rows = nlohmann::json::array();
+    for (const SweepRow& row : *sweep) {
+      nlohmann::json r = BenchResultToJson(row.result);
+      r["axis"] = row.axis;
+      rows.push_back(r);
+    }
+    j["sweep"] = rows;
+  } else {
+    j["sweep"] = nullptr;
+  }
+  return j;
+}
+
+}  // namespace foeground::bench

@@ -1,0 +1,162 @@
+#include "foeground/bench/bench.h"
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "foeground/baselines/test_scene.h"
+#include "foeground/io/calibration.h"
+#include "foeground/io/frame_source.h"
+
+namespace foeground::bench {
+namespace {
+namespace fs = std::filesystem;
+
+const std::string kSample = std::string(FOEGROUND_SOURCE_DIR) + "/data/udacity-highway";
+
+TEST(ScaleCamera, ScalesIntrinsicsWithPixelCentres) {
+  Camera c = Camera::Approximate(1280, 720);
+  c.K(0, 2) = 639.5;  // the exact image centre in the pixel-centre convention
+  c.K(1, 2) = 359.5;
+  const Camera half = ScaleCamera(c, cv::Size(640, 360));
+  EXPECT_EQ(half.width, 640);
+  EXPECT_EQ(half.height, 360);
+  EXPECT_DOUBLE_EQ(half.fx(), 640.0);
+  EXPECT_DOUBLE_EQ(half.fy(), 640.0);
+  // The centre stays the centre.
+  EXPECT_DOUBLE_EQ(half.cx(), 319.5);
+  EXPECT_DOUBLE_EQ(half.cy(), 179.5);
+  const Camera same = ScaleCamera(c, cv::Size(1280, 720));
+  EXPECT_TRUE(same.K.isApprox(c.K));
+  Camera unknown = c;
+  unknown.width = 0;
+  EXPECT_THROW(ScaleCamera(unknown, cv::Size(640, 360)), std::invalid_argument);
+}
+
+TEST(BenchOptions, CheckNamesTheField) {
+  BenchOptions o;
+  EXPECT_THROW(o.Check(), std::invalid_argument);  // no input
+  o.input = "x";
+  o.frames = 1;
+  try {
+    o.Check();
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("frames"), std::string::npos);
+  }
+}
+
+// Asking for timings must not change a single output of the pipeline.
+TEST(PipelineTimings, DoNotChangeResults) {
+  const Camera camera = LoadCalibration(kSample + "/calib.yaml").camera;
+  for (DetectionMode mode : {DetectionMode::kGeometric, DetectionMode::kPaper}) {
+    PipelineOptions options;
+    options.mode = mode;
+    const cv::Size size(camera.width, camera.height);
+    Pipeline timed(camera, camera.camera_height_m, camera.fps, size, options);
+    Pipeline plain(camera, camera.camera_height_m, camera.fps, size, options);
+    std::unique_ptr<FrameSource> source = FrameSource::Open(kSample + "/test_video.mp4");
+    cv::Mat frame;
+    for (int i = 0; i < 6 && source->Read(&frame); ++i) {
+      PipelineTimings t;
+      const FrameResult a = timed.Process(frame, &t);
+      const FrameResult b = plain.Process(frame);
+      ASSERT_EQ(a.vectors.size(), b.vectors.size());
+      EXPECT_EQ(a.labels, b.labels);
+      EXPECT_EQ(a.p_moving, b.p_moving);
+      EXPECT_EQ(a.foe.has_value(), b.foe.has_value());
+      if (a.foe && b.foe) EXPECT_EQ(*a.foe, *b.foe);
+      EXPECT_EQ(a.speed_kmh, b.speed_kmh);
+      EXPECT_EQ(cv::countNonZero(a.mask != b.mask), 0);
+      EXPECT_EQ(a.objects.size(), b.objects.size());
+      EXPECT_EQ(t.classified, i > 0);
+      EXPECT_GT(t.total_ms, 0.0);
+      const double stages = t.gray_ms + t.tracking_ms + t.detection_ms + t.ego_motion_ms +
+                            t.classification_ms + t.dense_ms + t.masks_ms;
+      EXPECT_LE(stages, t.total_ms * 1.0001);
+      if (i > 0) {
+        EXPECT_GT(t.tracking_ms, 0.0);
+        EXPECT_GT(t.ego_motion_ms, 0.0);
+        EXPECT_GT(t.masks_ms, 0.0);
+        EXPECT_EQ(t.dense_ms > 0.0, mode == DetectionMode::kGeometric);
+      }
+    }
+  }
+}
+
+class RunBenchTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("foeground_bench_" + std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    test_scene::MovingSquareSceneOptions o;
+    o.size = cv::Size(320, 180);
+    o.square_side_px = 40;
+    o.square_start_px = {60.0, 50.0};
+    const test_scene::MovingSquareScene scene(o);
+    for (int t = 0; t < 4; ++t) {
+      cv::imwrite((dir_ / ("f" + std::to_string(t) + ".png")).string(), scene.Frame(t));
+    }
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+TEST_F(RunBenchTest, LoopsTheInputAndReportsEveryStage) {
+  BenchOptions o;
+  o.input = dir_.string();
+  o.frames = 10;  // 4 frames: passes of 4, 4, 2
+  const BenchResult r = RunBench(o);
+  EXPECT_EQ(r.frames, 10);
+  EXPECT_EQ(r.passes, 3);
+  EXPECT_EQ(r.classified_frames, 10 - 3);  // the first frame of each pass has no flow
+  EXPECT_EQ(r.size, cv::Size(320, 180));
+  EXPECT_EQ(r.mode, "geometric");
+  EXPECT_TRUE(r.dense);
+  std::vector<std::string> names;
+  for (const StageStats& s : r.stages) {
+    names.push_back(s.name);
+    EXPECT_GE(s.p95_ms, 0.0);
+    EXPECT_GE(s.mean_ms, 0.0);
+  }
+  EXPECT_EQ(names,
+            (std::vector<std::string>{"decode", "gray", "tracking", "detection", "ego-motion",
+                                      "classification", "dense", "masks/objects", "frame"}));
+  EXPECT_GT(r.frames_per_s, 0.0);
+  EXPECT_GT(r.peak_rss_mb, 1.0);
+  EXPECT_GT(r.mean_vectors, 10.0);
+  const nlohmann::json j = BenchResultToJson(r);
+  EXPECT_EQ(j.at("frames").get<int>(), 10);
+  EXPECT_TRUE(j.at("stages").contains("tracking"));
+}
+
+TEST_F(RunBenchTest, ResizesAndSweeps) {
+  BenchOptions o;
+  o.input = dir_.string();
+  o.frames = 3;
+  o.pipeline.mode = DetectionMode::kPaper;
+  const std::vector<SweepRow> rows = RunSweep(o, {100, 200}, {cv::Size(160, 90)});
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0].axis, "features");
+  EXPECT_EQ(rows[0].result.max_features, 100);
+  EXPECT_EQ(rows[1].result.max_features, 200);
+  EXPECT_EQ(rows[2].axis, "resolution");
+  EXPECT_EQ(rows[2].result.size, cv::Size(160, 90));
+  EXPECT_EQ(rows[2].result.native_size, cv::Size(320, 180));
+  EXPECT_EQ(rows[2].result.stages[1].name, "resize");
+  EXPECT_FALSE(FormatSweep(rows).empty());
+}
+
+TEST_F(RunBenchTest, MissingInputIsARuntimeError) {
+  BenchOptions o;
+  o.input = (dir_ / "missing.mp4").string();
+  EXPECT_THROW(RunBench(o), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace foeground::bench

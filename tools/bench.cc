@@ -1,0 +1,114 @@
+// `foeground bench`: per-stage timing, frames/s and peak memory of the pipeline on an input,
+// without writing outputs; --sweep times it against the number of features and the resolution
+// (docs/bench.md).
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "foeground/bench/bench.h"
+#include "foeground/synth/atomic_file.h"
+#include "tools/commands.h"
+
+namespace foeground::tools {
+namespace {
+
+struct BenchArgs {
+  bench::BenchOptions options;
+  std::string mode = "geometric";
+  bool no_dense = false;
+  bool sweep = false;
+  std::string resize;
+  std::string json;
+};
+
+// "WxH" -> size; UsageError otherwise.
+cv::Size ParseSize(const std::string& text) {
+  const size_t x = text.find('x');
+  try {
+    size_t end_w = 0, end_h = 0;
+    if (x == std::string::npos) throw std::invalid_argument("no x");
+    const int w = std::stoi(text.substr(0, x), &end_w);
+    const int h = std::stoi(text.substr(x + 1), &end_h);
+    if (end_w != x || end_h != text.size() - x - 1 || w <= 0 || h <= 0) {
+      throw std::invalid_argument("bad");
+    }
+    return cv::Size(w, h);
+  } catch (const std::exception&) {
+    throw UsageError("--resize: expected WIDTHxHEIGHT such as 1920x1080, got '" + text + "'");
+  }
+}
+
+void Bench(BenchArgs& args) {
+  bench::BenchOptions& o = args.options;
+  o.pipeline.mode = ParseDetectionMode(args.mode);
+  if (args.no_dense && o.pipeline.mode != DetectionMode::kGeometric) {
+    throw UsageError("--no-dense applies to --mode geometric only");
+  }
+  o.pipeline.geometric.dense = !args.no_dense;
+  if (!args.resize.empty()) {
+    if (args.sweep) throw UsageError("--resize and --sweep exclude each other");
+    o.resize = ParseSize(args.resize);
+  }
+  o.Check();  // std::invalid_argument -> exit 2
+  const bench::MachineInfo before = bench::GetMachineInfo();
+  std::cout << bench::FormatMachine(before);
+  nlohmann::json report;
+  if (args.sweep) {
+    const std::vector<bench::SweepRow> rows =
+        bench::RunSweep(o, bench::DefaultSweepFeatures(), bench::DefaultSweepSizes());
+    std::cout << bench::FormatSweep(rows);
+    report = bench::BenchReportToJson(nullptr, &rows, before);
+  } else {
+    const bench::BenchResult result = bench::RunBench(o);
+    std::cout << bench::FormatBenchResult(result);
+    report = bench::BenchReportToJson(&result, nullptr, before);
+  }
+  // Load after the run: the run's own load is in it, others' shows as the excess over it.
+  const bench::MachineInfo after = bench::GetMachineInfo();
+  if (after.load1) std::cout << "load average after: " << *after.load1 << "\n";
+  report["machine"]["load_average_after"] =
+      after.load1 ? nlohmann::json(*after.load1) : nlohmann::json(nullptr);
+  if (!args.json.empty()) synth::WriteFileAtomic(args.json, report.dump(2) + "\n");
+}
+
+}  // namespace
+
+void RegisterBench(CLI::App& app) {
+  auto args = std::make_shared<BenchArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "bench", "Time the detector per stage (frames/s, peak memory) without writing outputs");
+  cmd->footer(
+      "Examples:\n"
+      "  foeground bench data/udacity-highway/test_video.mp4 \\\n"
+      "      --calib data/udacity-highway/calib.yaml --frames 300\n"
+      "  foeground bench clip.mp4 --calib calib.yaml --mode paper --json bench.json\n"
+      "  foeground bench clip.mp4 --calib calib.yaml --no-dense --sweep");
+  cmd->add_option("input", args->options.input,
+                  "Video file, directory of images (sorted by name), or printf pattern")
+      ->required();
+  cmd->add_option("--calib", args->options.calib,
+                  "Calibration: OpenCV YAML/XML, KITTI calib_cam_to_cam.txt or ROS camera_info");
+  cmd->add_option("--camera-height", args->options.camera_height_m,
+                  "Camera height above the road, metres (overrides the calibration file)");
+  cmd->add_option("--fps", args->options.fps, "Frame rate, frames/s (overrides file and video)");
+  cmd->add_option("--mode", args->mode, "Detection mode: geometric or paper")
+      ->capture_default_str();
+  cmd->add_flag("--no-dense", args->no_dense, "Geometric mode without dense masks");
+  cmd->add_option("--frames", args->options.frames,
+                  "Frames to process per run; the input is looped when shorter")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 1000000));
+  cmd->add_option("--ignore-mask", args->options.ignore_mask,
+                  "8-bit image of the frame size; non-zero pixels are never tracked");
+  cmd->add_option("--resize", args->resize,
+                  "Resize every frame to WIDTHxHEIGHT first (intrinsics scaled)");
+  cmd->add_flag("--sweep", args->sweep,
+                "Time vs max features (250..4000) and vs resolution (640x360..1920x1080)");
+  cmd->add_option("--json", args->json, "Also write the figures as JSON (docs/bench.md)");
+  cmd->callback([args]() { Bench(*args); });
+}
+
+}  // namespace foeground::tools
