@@ -79,6 +79,7 @@ TEST(CliBench, PrintsEveryStageAndWritesJson) {
   EXPECT_EQ(run.at("passes").get<int>(), 1);
   EXPECT_GT(run.at("frames_per_s").get<double>(), 0.0);
   EXPECT_GT(run.at("wall_s").get<double>(), 0.0);
+  EXPECT_GT(run.at("cpu_ms_per_frame").get<double>(), 0.0);
   EXPECT_GT(run.at("peak_rss_mb").get<double>(), 10.0);
   EXPECT_GT(run.at("mean_vectors").get<double>(), 50.0);
   EXPECT_TRUE(run.at("peak_rss_is_per_run").is_boolean());

@@ -105,6 +105,10 @@ void RegisterBench(CLI::App& app) {
                   "8-bit image of the frame size; non-zero pixels are never tracked");
   cmd->add_option("--resize", args->resize,
                   "Resize every frame to WIDTHxHEIGHT first (intrinsics scaled)");
+  cmd->add_option("--threads", args->options.opencv_threads,
+                  "OpenCV worker threads (0 = OpenCV's default: all cores)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--sweep", args->sweep,
                 "Time vs max features (250..4000) and vs resolution (640x360..1920x1080)");
   cmd->add_option("--json", args->json, "Also write the figures as JSON (docs/bench.md)");

@@ -57,6 +57,30 @@ bool ReadLooping(const std::string& input, std::unique_ptr<FrameSource>* source,
                                                       : (*source)->error());
 }
 
+double CpuSeconds() {
+  rusage usage{};
+  if (getrusage(RUSAGE_SELF, &usage) != 0) return 0.0;
+  auto seconds = [](const timeval& t) { return t.tv_sec + t.tv_usec * 1e-6; };
+  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
+
+// Sets OpenCV's thread count for a scope.
+class ScopedOpenCvThreads {
+ public:
+  explicit ScopedOpenCvThreads(int threads) : previous_(cv::getNumThreads()), set_(threads > 0) {
+    if (set_) cv::setNumThreads(threads);
+  }
+  ~ScopedOpenCvThreads() {
+    if (set_) cv::setNumThreads(previous_);
+  }
+  ScopedOpenCvThreads(const ScopedOpenCvThreads&) = delete;
+  ScopedOpenCvThreads& operator=(const ScopedOpenCvThreads&) = delete;
+
+ private:
+  int previous_;
+  bool set_;
+};
+
 }  // namespace
 
 void BenchOptions::Check() const {
@@ -66,6 +90,7 @@ void BenchOptions::Check() const {
     throw std::invalid_argument("BenchOptions.camera_height_m must be > 0");
   }
   if (fps && !(*fps > 0.0)) throw std::invalid_argument("BenchOptions.fps must be > 0");
+  if (opencv_threads < 0) throw std::invalid_argument("BenchOptions.opencv_threads must be >= 0");
   if (resize && (resize->width < 16 || resize->height < 16)) {
     throw std::invalid_argument("BenchOptions.resize must be at least 16x16");
   }
@@ -137,6 +162,7 @@ BenchResult RunBench(const BenchOptions& options) {
   result.dense =
       options.pipeline.mode == DetectionMode::kGeometric && options.pipeline.geometric.dense;
   result.max_features = options.pipeline.tracker.max_features;
+  const ScopedOpenCvThreads threads(options.opencv_threads);
   result.opencv_threads = cv::getNumThreads();
 
   // The first frame decides the size; it is read again (and timed) by the loop below.
@@ -191,6 +217,7 @@ BenchResult RunBench(const BenchOptions& options) {
   cv::Mat resized;
   double vectors = 0.0;
   const Stopwatch wall;
+  const double cpu_start = CpuSeconds();
   while (result.frames < options.frames) {
     Stopwatch watch;
     const int passes_before = result.passes;
@@ -233,6 +260,7 @@ BenchResult RunBench(const BenchOptions& options) {
   }
   result.wall_s = wall.ElapsedMs() / 1000.0;
   result.frames_per_s = result.wall_s > 0.0 ? result.frames / result.wall_s : 0.0;
+  result.cpu_ms_per_frame = (CpuSeconds() - cpu_start) * 1000.0 / result.frames;
   result.mean_vectors = result.classified_frames > 0 ? vectors / result.classified_frames : 0.0;
   result.peak_rss_mb = PeakRssMb();
 
@@ -314,6 +342,8 @@ std::string FormatBenchResult(const BenchResult& r) {
   }
   out << "end to end: " << Format("%.1f", r.frames_per_s) << " frames/s (" << r.frames
       << " frames in " << Format("%.2f", r.wall_s) << " s, decode included)\n";
+  out << "CPU time: " << Format("%.2f", r.cpu_ms_per_frame)
+      << " ms/frame (user + system, all threads)\n";
   out << "flow vectors per frame: " << Format("%.0f", r.mean_vectors) << "\n";
   out << "peak resident memory: " << Format("%.1f", r.peak_rss_mb) << " MB"
       << (r.peak_rss_is_per_run ? "" : " (process peak: could not be reset before the run)")
@@ -331,7 +361,7 @@ std::string FormatSweep(const std::vector<SweepRow>& rows) {
       "tracking", "detection", "ego-motion", "classification", "dense", "masks/objects", "frame"};
   out << Pad("axis", 11) << Pad("size", 10) << PadLeft("features", 9) << PadLeft("vectors", 8);
   for (const char* c : kColumns) out << PadLeft(c, 15);
-  out << PadLeft("frames/s", 10) << PadLeft("peak MB", 9) << "\n";
+  out << PadLeft("frames/s", 10) << PadLeft("CPU ms", 8) << PadLeft("peak MB", 9) << "\n";
   for (const SweepRow& row : rows) {
     const BenchResult& r = row.result;
     out << Pad(row.axis, 11) << Pad(SizeText(r.size), 10)
@@ -341,6 +371,7 @@ std::string FormatSweep(const std::vector<SweepRow>& rows) {
       out << PadLeft(s ? Format("%.2f", s->mean_ms) : "-", 15);
     }
     out << PadLeft(Format("%.1f", r.frames_per_s), 10)
+        << PadLeft(Format("%.1f", r.cpu_ms_per_frame), 8)
         << PadLeft(Format("%.0f", r.peak_rss_mb) + (r.peak_rss_is_per_run ? "" : "*"), 9) << "\n";
   }
   return out.str();
@@ -377,6 +408,7 @@ nlohmann::json BenchResultToJson(const BenchResult& r) {
           {"stages", stages},
           {"wall_s", r.wall_s},
           {"frames_per_s", r.frames_per_s},
+          {"cpu_ms_per_frame", r.cpu_ms_per_frame},
           {"mean_vectors", r.mean_vectors},
           {"peak_rss_mb", r.peak_rss_mb},
           {"peak_rss_is_per_run", r.peak_rss_is_per_run}};

@@ -32,6 +32,9 @@ struct BenchOptions {
   int frames = 300;
   // Resize every decoded frame to this size (intrinsics scaled to match); nullopt = native.
   std::optional<cv::Size> resize;
+  // OpenCV worker threads for the run (cv::setNumThreads; restored afterwards); 0 = leave
+  // OpenCV's default (all cores). 1 gives figures that depend less on other processes' load.
+  int opencv_threads = 0;
 
   // Throws std::invalid_argument naming the field.
   void Check() const;
@@ -61,6 +64,9 @@ struct BenchResult {
   std::vector<StageStats> stages;
   double wall_s = 0.0;        // first decode to last result, input re-opening included
   double frames_per_s = 0.0;  // frames / wall_s: end to end, decode included
+  // CPU time (user + system, all threads) of the process over the same span, per frame: what
+  // the work costs regardless of how busy the machine is (wall time also counts waiting).
+  double cpu_ms_per_frame = 0.0;
   double mean_vectors = 0.0;  // flow vectors per classified frame
   double peak_rss_mb = 0.0;   // peak resident memory of the process (VmHWM or ru_maxrss)
   // The peak was reset before this run (Linux clear_refs), so it is this run's own peak; when
