@@ -88,6 +88,9 @@ struct GeometricClassifier::Impl {
   // Jacobian of the undistortion there (distorted flow -> ideal flow), row-major [a b c d].
   std::vector<Eigen::Vector2d> grid_ideal;
   std::vector<Eigen::Vector4d> grid_jacobian;
+  // Full-resolution scratch images reused across frames: a fresh multi-megabyte cv::Mat per
+  // frame costs page faults and zeroing (the label image alone is 4 bytes per pixel).
+  cv::Mat sparse, cc_labels, cc_stats, cc_centroids;
 
   Impl(const Camera& cam, std::optional<double> h, std::optional<double> f, cv::Size s,
        const GeometricClassifierOptions& o)
@@ -368,7 +371,8 @@ struct GeometricClassifier::Impl {
     rep.timings.classification_ms += watch.LapMs();
 
     // Masks and objects.
-    cv::Mat sparse = cv::Mat::zeros(size, CV_8UC1);
+    sparse.create(size, CV_8UC1);
+    sparse.setTo(0);
     std::vector<cv::Point> moving_points;
     for (size_t i = 0; i < n; ++i) {
       if (r.labels[i] != VectorLabel::kMoving) continue;
@@ -381,9 +385,10 @@ struct GeometricClassifier::Impl {
                             Dense(prev_gray, gray, ego, plane ? &*plane : nullptr, step, sigma_foe);
     rep.timings.dense_ms = watch.LapMs();
     if (have_dense) {
-      cv::Mat labels, stats, centroids;
-      const int num =
-          cv::connectedComponentsWithStats(dense_full, labels, stats, centroids, 8, CV_32S);
+      cv::Mat& labels = cc_labels;
+      const cv::Mat& stats = cc_stats;
+      const int num = cv::connectedComponentsWithStats(dense_full, cc_labels, cc_stats,
+                                                       cc_centroids, 8, CV_32S);
       std::vector<bool> keep(num, false);
       for (const cv::Point& p : moving_points) {
         if (p.x >= 0 && p.y >= 0 && p.x < size.width && p.y < size.height) {
@@ -457,8 +462,10 @@ struct GeometricClassifier::Impl {
   }
 
   void Objects(FrameResult* r) {
-    cv::Mat labels, stats, centroids;
-    const int num = cv::connectedComponentsWithStats(r->mask, labels, stats, centroids, 8, CV_32S);
+    cv::Mat& labels = cc_labels;
+    const cv::Mat& stats = cc_stats;
+    const int num =
+        cv::connectedComponentsWithStats(r->mask, cc_labels, cc_stats, cc_centroids, 8, CV_32S);
     std::vector<int> count(num, 0);
     for (size_t i = 0; i < r->vectors.size(); ++i) {
       if (r->labels[i] != VectorLabel::kMoving) continue;
