@@ -20,5 +20,6 @@ void RegisterCalibrate(CLI::App& app);
 void RegisterSynth(CLI::App& app);
 void RegisterEval(CLI::App& app);
 void RegisterCompare(CLI::App& app);
+void RegisterBench(CLI::App& app);
 
 }  // namespace foeground::tools

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   foeground::tools::RegisterSynth(app);
   foeground::tools::RegisterEval(app);
   foeground::tools::RegisterCompare(app);
+  foeground::tools::RegisterBench(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {

@@ -10,6 +10,7 @@
 #include <Eigen/LU>
 #include <opencv2/imgproc.hpp>
 
+#include "foeground/core/stopwatch.h"
 #include "foeground/estimators/statistics.h"
 
 namespace foeground {
@@ -95,6 +96,9 @@ struct GeometricClassifier::Impl {
   // Jacobian of the undistortion there (distorted flow -> ideal flow), row-major [a b c d].
   std::vector<Eigen::Vector2d> grid_ideal;
   std::vector<Eigen::Vector4d> grid_jacobian;
+  // Full-resolution scratch images reused across frames: a fresh multi-megabyte cv::Mat per
+  // frame costs page faults and zeroing (the label image alone is 4 bytes per pixel).
+  cv::Mat sparse, cc_labels, cc_stats, cc_centroids;
 
   Impl(const Camera& cam, std::optional<double> h, std::optional<double> f, cv::Size s,
        const GeometricClassifierOptions& o)
@@ -282,6 +286,7 @@ struct GeometricClassifier::Impl {
 
   FrameResult Classify(int frame_index, const std::vector<FlowVector>& vectors,
                        const cv::Mat& prev_gray, const cv::Mat& gray, GeometricReport* report) {
+    Stopwatch watch;
     FrameResult r;
     r.frame_index = frame_index;
     r.vectors = vectors;
@@ -292,6 +297,8 @@ struct GeometricClassifier::Impl {
     GeometricReport local;
     GeometricReport& rep = report ? *report : local;
     rep.z.assign(n, 0.0);
+    rep.timings = ClassifierTimings();
+    rep.timings.classification_ms = watch.LapMs();  // result set-up
 
     std::vector<Eigen::Vector2d> p0(n), p1(n);
     for (size_t i = 0; i < n; ++i) {
@@ -307,6 +314,7 @@ struct GeometricClassifier::Impl {
     std::vector<Eigen::Vector2d> d(n);
     for (size_t i = 0; i < n; ++i) d[i] = Derotate(K, K_inv, ego.R, p1[i]) - p0[i];
     std::vector<Evidence> evidences(n);
+    rep.timings.ego_motion_ms = watch.LapMs();
 
     std::optional<GroundPlane> plane;
     double step = 0.0;  // camera displacement per frame in units of the camera height
@@ -469,8 +477,11 @@ struct GeometricClassifier::Impl {
                   : *r.foe_ideal;
     }
 
+    rep.timings.classification_ms += watch.LapMs();
+
     // Masks and objects.
-    cv::Mat sparse = cv::Mat::zeros(size, CV_8UC1);
+    sparse.create(size, CV_8UC1);
+    sparse.setTo(0);
     std::vector<cv::Point> moving_points;
     for (size_t i = 0; i < n; ++i) {
       if (r.labels[i] != VectorLabel::kMoving) continue;
@@ -478,8 +489,10 @@ struct GeometricClassifier::Impl {
       cv::circle(sparse, p, options.mask_radius_px, 255, cv::FILLED);
       moving_points.push_back(p);
     }
+    rep.timings.masks_ms = watch.LapMs();
     const bool have_dense = options.dense && !gray.empty() && scored &&
                             Dense(prev_gray, gray, ego, plane ? &*plane : nullptr, step, sigma_foe);
+    rep.timings.dense_ms = watch.LapMs();
     if (have_dense) {
       FuseDense(moving_points);
       cv::resize(moving_small, dense_full, size, 0, 0, cv::INTER_NEAREST);
@@ -487,6 +500,7 @@ struct GeometricClassifier::Impl {
     }
     cv::bitwise_or(r.mask, sparse, r.mask);
     Objects(&r);
+    rep.timings.masks_ms += watch.LapMs();
     return r;
   }
 
@@ -608,8 +622,10 @@ struct GeometricClassifier::Impl {
   }
 
   void Objects(FrameResult* r) {
-    cv::Mat labels, stats, centroids;
-    const int num = cv::connectedComponentsWithStats(r->mask, labels, stats, centroids, 8, CV_32S);
+    cv::Mat& labels = cc_labels;
+    const cv::Mat& stats = cc_stats;
+    const int num =
+        cv::connectedComponentsWithStats(r->mask, cc_labels, cc_stats, cc_centroids, 8, CV_32S);
     std::vector<int> count(num, 0);
     for (size_t i = 0; i < r->vectors.size(); ++i) {
       if (r->labels[i] != VectorLabel::kMoving) continue;
