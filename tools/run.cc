@@ -28,6 +28,8 @@ struct RunArgs {
   std::string kitti_camera = "02";
   std::optional<double> camera_height;
   std::optional<double> fps;
+  std::optional<double> speed_kmh;
+  bool no_dense = false;
   std::string mode = "geometric";
   std::string out;
   bool no_video = false;
@@ -62,6 +64,11 @@ void Run(const RunArgs& args) {
   // Argument errors first (exit 2), before any file is touched.
   PipelineOptions options;
   options.mode = ParseDetectionMode(args.mode);
+  options.geometric.dense = !args.no_dense;
+  if (args.speed_kmh) {
+    if (!(*args.speed_kmh >= 0.0)) throw UsageError("--speed-kmh must be >= 0");
+    options.geometric.known_speed_kmh = args.speed_kmh;
+  }
   PrepareOutputDirectory(args.out, args.overwrite);
   std::unique_ptr<FrameSource> source = FrameSource::Open(args.input);
   cv::Mat frame;
@@ -97,7 +104,8 @@ void Run(const RunArgs& args) {
   }
   // Frame rate: --fps, then the calibration file, then the video container.
   std::optional<double> fps = camera.fps ? camera.fps : source->fps();
-  std::optional<double> height = args.calib.empty() ? std::nullopt : camera.camera_height_m;
+  // The approximate camera has no height; --camera-height still counts.
+  std::optional<double> height = args.calib.empty() ? args.camera_height : camera.camera_height_m;
 
   cv::Mat ignore;
   if (!args.ignore_mask.empty()) {
@@ -109,7 +117,11 @@ void Run(const RunArgs& args) {
                                std::to_string(size.width) + "x" + std::to_string(size.height));
     }
   }
-  if (!height) std::cerr << "foeground: camera height unknown: speed_kmh will be null\n";
+  if (!height && args.speed_kmh) {
+    std::cerr << "foeground: camera height unknown: estimated from --speed-kmh\n";
+  } else if (!height) {
+    std::cerr << "foeground: camera height unknown: speed_kmh will be null\n";
+  }
   if (!fps) std::cerr << "foeground: frame rate unknown (give --fps): speed_kmh will be null\n";
 
   Pipeline pipeline(camera, height, fps, size, options, ignore);
@@ -167,6 +179,10 @@ void RegisterRun(CLI::App& app) {
   cmd->add_option("--camera-height", args->camera_height,
                   "Camera height above the road, metres (overrides the calibration file)");
   cmd->add_option("--fps", args->fps, "Frame rate, frames/s (overrides file and video)");
+  cmd->add_option("--speed-kmh", args->speed_kmh,
+                  "Known vehicle speed (CAN/GPS), km/h: geometric mode then estimates the camera "
+                  "height instead of the speed");
+  cmd->add_flag("--no-dense", args->no_dense, "Geometric mode: sparse masks only (faster)");
   cmd->add_option("--mode", args->mode,
                   "Detection mode: geometric (default: rotation, ground bound, temporal, dense) "
                   "or paper (Diamantas & Alexis as published)")
