@@ -288,17 +288,7 @@ nlohmann::json CompareReportToJson(const CompareReport& r) {
   if (!r.success) j["error"] = r.error;
   j["input"] = r.input;
   j["gt_dir"] = r.gt_dir;
-  j["ground_truth"] = {
-      {"format", GtFormatName(r.gt.format)},
-      {"image_dir", r.gt.image_dir},
-      {"file_index_offset", r.gt.file_index_offset},
-      {"frames", r.gt.masks.size()},
-      {"roi", r.gt.roi_path.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.gt.roi_path)},
-      {"temporal_roi", r.gt.temporal_roi
-                           ? nlohmann::json({r.gt.temporal_roi->first, r.gt.temporal_roi->second})
-                           : nlohmann::json(nullptr)},
-      {"truth",
-       r.gt.truth_path.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.gt.truth_path)}};
+  j["ground_truth"] = GroundTruthToJson(r.gt);
   j["frame_size"] = {r.frame_size.width, r.frame_size.height};
   j["frames_processed"] = r.frames_processed;
   j["frames_scored"] = r.frames_scored;

@@ -240,6 +240,19 @@ EvalReport Evaluate(const EvalOptions& options) {
   return r;
 }
 
+nlohmann::json GroundTruthToJson(const GroundTruthSequence& gt) {
+  return {
+      {"format", GtFormatName(gt.format)},
+      {"image_dir", gt.image_dir},
+      {"file_index_offset", gt.file_index_offset},
+      {"frames", gt.masks.size()},
+      {"roi", gt.roi_path.empty() ? nlohmann::json(nullptr) : nlohmann::json(gt.roi_path)},
+      {"temporal_roi", gt.temporal_roi
+                           ? nlohmann::json({gt.temporal_roi->first, gt.temporal_roi->second})
+                           : nlohmann::json(nullptr)},
+      {"truth", gt.truth_path.empty() ? nlohmann::json(nullptr) : nlohmann::json(gt.truth_path)}};
+}
+
 nlohmann::json ReportToJson(const EvalReport& r) {
   nlohmann::json j;
   j["success"] = r.success;
@@ -247,17 +260,7 @@ nlohmann::json ReportToJson(const EvalReport& r) {
   j["pred_dir"] = r.pred_dir;
   j["gt_dir"] = r.gt_dir;
   j["min_iou"] = r.min_iou;
-  j["ground_truth"] = {
-      {"format", GtFormatName(r.gt.format)},
-      {"image_dir", r.gt.image_dir},
-      {"file_index_offset", r.gt.file_index_offset},
-      {"frames", r.gt.masks.size()},
-      {"roi", r.gt.roi_path.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.gt.roi_path)},
-      {"temporal_roi", r.gt.temporal_roi
-                           ? nlohmann::json({r.gt.temporal_roi->first, r.gt.temporal_roi->second})
-                           : nlohmann::json(nullptr)},
-      {"truth",
-       r.gt.truth_path.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.gt.truth_path)}};
+  j["ground_truth"] = GroundTruthToJson(r.gt);
   nlohmann::json per_frame = nlohmann::json::array();
   for (const FrameMaskResult& f : r.masks.frames) {
     per_frame.push_back({{"frame", f.frame},

@@ -118,6 +118,10 @@ struct EvalReport {
 EvalReport Evaluate(const EvalOptions& options);
 
 // Everything, including per-frame mask values; NaN metrics become null.
+// Where the ground truth came from (format, folder, numbering offset, ROI, truth.jsonl); shared by
+// eval and compare reports.
+nlohmann::json GroundTruthToJson(const GroundTruthSequence& gt);
+
 nlohmann::json ReportToJson(const EvalReport& report);
 // A human-readable summary table.
 std::string FormatReport(const EvalReport& report);
