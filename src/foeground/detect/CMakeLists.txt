@@ -1,4 +1,5 @@
 target_sources(foeground PRIVATE paper_classifier.cc pipeline.cc track_evidence.cc
-                                 geometric_classifier.cc)
+                                 geometric_classifier.cc track_classifier.cc)
 foeground_test(detect_paper_classifier_test paper_classifier_test.cc)
 foeground_test(detect_geometric_classifier_test geometric_classifier_test.cc)
+foeground_test(detect_track_classifier_test track_classifier_test.cc)
