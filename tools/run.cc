@@ -33,6 +33,7 @@ struct RunArgs {
   bool no_video = false;
   bool overwrite = false;
   bool overlay_png = false;
+  bool no_dense = false;
   std::string ignore_mask;
   int max_frames = 0;
 };
@@ -62,6 +63,11 @@ void Run(const RunArgs& args) {
   // Argument errors first (exit 2), before any file is touched.
   PipelineOptions options;
   options.mode = ParseDetectionMode(args.mode);
+  if (args.no_dense && options.mode != DetectionMode::kGeometric) {
+    throw UsageError("--no-dense applies to --mode geometric only");
+  }
+  // Dense flow shapes the mask and objects only; the labels come from the sparse classifier.
+  options.geometric.dense = !args.no_dense;
   PrepareOutputDirectory(args.out, args.overwrite);
   std::unique_ptr<FrameSource> source = FrameSource::Open(args.input);
   cv::Mat frame;
@@ -174,6 +180,8 @@ void RegisterRun(CLI::App& app) {
   cmd->add_option("--out", args->out, "Output directory")->required();
   cmd->add_flag("--overwrite", args->overwrite, "Replace the results already in --out");
   cmd->add_flag("--no-video", args->no_video, "Do not write overlay.mp4");
+  cmd->add_flag("--no-dense", args->no_dense,
+                "Geometric mode: masks from the moving tracks only, no dense flow (same labels)");
   cmd->add_flag("--overlay-png", args->overlay_png, "Also write overlay/%06d.png per frame");
   cmd->add_option("--ignore-mask", args->ignore_mask,
                   "8-bit image of the frame size; non-zero pixels are never tracked (e.g. hood)");

@@ -1,5 +1,6 @@
 #include "foeground/io/run_writer.h"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -160,13 +161,23 @@ std::string RunWriter::Path(const std::string& name) const {
 
 void RunWriter::Write(const cv::Mat& frame, const FrameResult& r) {
   if (r.frame_index > 0) frames_ << FrameResultToJson(r, options_.mode).dump() << '\n';
-  char buf[160];
+  // Coordinates in the shortest form that reads back as the same double: `foeground classify`
+  // on these tracks then sees bit-identical vectors and reproduces the labels exactly (with
+  // three decimals a few paper-mode labels near a threshold flipped).
+  std::string row;
   for (size_t i = 0; i < r.vectors.size(); ++i) {
     const FlowVector& v = r.vectors[i];
-    std::snprintf(buf, sizeof(buf), "%d,%lld,%.3f,%.3f,%.3f,%.3f,%s\n", r.frame_index,
-                  static_cast<long long>(v.track_id), v.p0.x(), v.p0.y(), v.p1.x(), v.p1.y(),
-                  LabelName(r.labels[i]));
-    vectors_ << buf;
+    row = std::to_string(r.frame_index) + ',' + std::to_string(v.track_id);
+    for (double c : {v.p0.x(), v.p0.y(), v.p1.x(), v.p1.y()}) {
+      char num[32];
+      const auto res = std::to_chars(num, num + sizeof(num), c);
+      row += ',';
+      row.append(num, res.ptr);
+    }
+    row += ',';
+    row += LabelName(r.labels[i]);
+    row += '\n';
+    vectors_ << row;
   }
   if (!frames_ || !vectors_) throw std::runtime_error(dir_ + ": write failed (disk full?)");
   if (options_.write_masks) {
