@@ -21,5 +21,6 @@ void RegisterSynth(CLI::App& app);
 void RegisterEval(CLI::App& app);
 void RegisterCompare(CLI::App& app);
 void RegisterBench(CLI::App& app);
+void RegisterClassify(CLI::App& app);
 
 }  // namespace foeground::tools

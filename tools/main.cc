@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   foeground::tools::RegisterEval(app);
   foeground::tools::RegisterCompare(app);
   foeground::tools::RegisterBench(app);
+  foeground::tools::RegisterClassify(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {
