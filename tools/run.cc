@@ -29,12 +29,12 @@ struct RunArgs {
   std::optional<double> camera_height;
   std::optional<double> fps;
   std::optional<double> speed_kmh;
-  bool no_dense = false;
   std::string mode = "geometric";
   std::string out;
   bool no_video = false;
   bool overwrite = false;
   bool overlay_png = false;
+  bool no_dense = false;
   std::string ignore_mask;
   int max_frames = 0;
 };
@@ -64,6 +64,10 @@ void Run(const RunArgs& args) {
   // Argument errors first (exit 2), before any file is touched.
   PipelineOptions options;
   options.mode = ParseDetectionMode(args.mode);
+  if (args.no_dense && options.mode != DetectionMode::kGeometric) {
+    throw UsageError("--no-dense applies to --mode geometric only");
+  }
+  // Dense flow shapes the mask and objects only; the labels come from the sparse classifier.
   options.geometric.dense = !args.no_dense;
   if (args.speed_kmh) {
     if (!(*args.speed_kmh >= 0.0)) throw UsageError("--speed-kmh must be >= 0");
@@ -182,7 +186,6 @@ void RegisterRun(CLI::App& app) {
   cmd->add_option("--speed-kmh", args->speed_kmh,
                   "Known vehicle speed (CAN/GPS), km/h: geometric mode then estimates the camera "
                   "height instead of the speed");
-  cmd->add_flag("--no-dense", args->no_dense, "Geometric mode: sparse masks only (faster)");
   cmd->add_option("--mode", args->mode,
                   "Detection mode: geometric (default: rotation, ground bound, temporal, dense) "
                   "or paper (Diamantas & Alexis as published)")
@@ -190,6 +193,8 @@ void RegisterRun(CLI::App& app) {
   cmd->add_option("--out", args->out, "Output directory")->required();
   cmd->add_flag("--overwrite", args->overwrite, "Replace the results already in --out");
   cmd->add_flag("--no-video", args->no_video, "Do not write overlay.mp4");
+  cmd->add_flag("--no-dense", args->no_dense,
+                "Geometric mode: masks from the moving tracks only, no dense flow (same labels)");
   cmd->add_flag("--overlay-png", args->overlay_png, "Also write overlay/%06d.png per frame");
   cmd->add_option("--ignore-mask", args->ignore_mask,
                   "8-bit image of the frame size; non-zero pixels are never tracked (e.g. hood)");
