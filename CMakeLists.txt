@@ -19,9 +19,11 @@ find_package(nlohmann_json 3 REQUIRED)
 
 add_library(foeground)
 add_library(foeground::foeground ALIAS foeground)
+include(GNUInstallDirs)
 target_include_directories(foeground PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>
-  ${OpenCV_INCLUDE_DIRS})
+  $<BUILD_INTERFACE:${OpenCV_INCLUDE_DIRS}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(foeground PUBLIC ${OpenCV_LIBS} Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_options(foeground PRIVATE -Wall -Wextra -Wpedantic)
 target_compile_definitions(foeground PUBLIC FOEGROUND_VERSION="${PROJECT_VERSION}")
@@ -55,6 +57,27 @@ add_subdirectory(tools)
 if(FOEGROUND_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()
+# Installation: library, headers, CLI and an exported package, so that another project does
+#   find_package(foeground REQUIRED)  target_link_libraries(app PRIVATE foeground::foeground)
+include(CMakePackageConfigHelpers)
+set_target_properties(foeground PROPERTIES EXPORT_NAME foeground)
+install(TARGETS foeground EXPORT foegroundTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS foeground_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY src/foeground DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+  FILES_MATCHING PATTERN "*.h" PATTERN "test_scene.h" EXCLUDE)
+install(EXPORT foegroundTargets NAMESPACE foeground::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/foeground)
+configure_package_config_file(cmake/foegroundConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/foegroundConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/foeground)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/foegroundConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/foegroundConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/foegroundConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/foeground)
+
 if(FOEGROUND_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/CMakeLists.txt)
   add_subdirectory(tests)
 endif()

@@ -23,3 +23,9 @@ if(TARGET cli_classify_test)
     FOEGROUND_CLI="$<TARGET_FILE:foeground_cli>")
   add_dependencies(cli_classify_test foeground_cli)
 endif()
+# `cmake --install` + a consumer project using find_package(foeground).
+if(FOEGROUND_BUILD_TESTS)
+  add_test(NAME install.ConsumerBuildsAgainstInstalledPackage
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(install.ConsumerBuildsAgainstInstalledPackage PROPERTIES TIMEOUT 300)
+endif()
