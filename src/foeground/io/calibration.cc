@@ -116,7 +116,6 @@ std::string ReadSmallFile(const std::string& path) {
   if (!in) Fail(std::string("cannot open (") + std::strerror(errno) + ")");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (in.bad()) Fail("read error");
-  if (Trim(text).empty()) Fail("file is empty");
   return text;
 }
 
@@ -426,40 +425,64 @@ const char* CalibrationFormatName(CalibrationFormat format) {
   return "OpenCV";
 }
 
-LoadedCalibration LoadCalibration(const std::string& path, const CalibrationLoadOptions& options) {
-  options.Check();
+namespace {
+
+LoadedCalibration ParseText(const std::string& text, const CalibrationLoadOptions& options) {
+  if (text.size() > kMaxFileBytes) {
+    Fail(std::to_string(text.size()) + " bytes, too large for a calibration file; " +
+         kUnrecognised);
+  }
+  if (Trim(text).empty()) Fail("file is empty");
+  LoadedCalibration result;
+  switch (Sniff(text)) {
+    case Container::kFileStorage:
+      result.camera = ParseFileStorage(text, 0, &result.format);
+      break;
+    case Container::kRosYaml:
+      // ROS writes YAML without the "%YAML" directive that cv::FileStorage needs to pick its
+      // YAML parser; with the directive prepended FileStorage reads this subset (block and
+      // multi-line flow sequences, quotes, comments, CRLF). Line numbers are shifted back.
+      result.camera = ParseFileStorage("%YAML:1.0\n" + text, 1, &result.format);
+      break;
+    case Container::kKitti:
+      result.camera = ParseKitti(text, options.kitti_camera);
+      result.format = CalibrationFormat::kKitti;
+      break;
+    case Container::kUnknown:
+      Fail(kUnrecognised);
+  }
   try {
-    const std::string text = ReadSmallFile(path);
-    LoadedCalibration result;
-    switch (Sniff(text)) {
-      case Container::kFileStorage:
-        result.camera = ParseFileStorage(text, 0, &result.format);
-        break;
-      case Container::kRosYaml:
-        // ROS writes YAML without the "%YAML" directive that cv::FileStorage needs to pick its
-        // YAML parser; with the directive prepended FileStorage reads this subset (block and
-        // multi-line flow sequences, quotes, comments, CRLF). Line numbers are shifted back.
-        result.camera = ParseFileStorage("%YAML:1.0\n" + text, 1, &result.format);
-        break;
-      case Container::kKitti:
-        result.camera = ParseKitti(text, options.kitti_camera);
-        result.format = CalibrationFormat::kKitti;
-        break;
-      case Container::kUnknown:
-        Fail(kUnrecognised);
-    }
-    try {
-      result.camera.Check();
-    } catch (const std::invalid_argument& e) {
-      Fail(e.what());
-    }
-    return result;
+    result.camera.Check();
+  } catch (const std::invalid_argument& e) {
+    Fail(e.what());
+  }
+  return result;
+}
+
+// Runs `parse` and turns every content problem into std::runtime_error("<name>: <one line>").
+template <typename Parse>
+LoadedCalibration WithName(const std::string& name, Parse parse) {
+  try {
+    return parse();
   } catch (const ContentError& e) {
-    throw std::runtime_error(path + ": " + OneLine(e.what()));
+    throw std::runtime_error(name + ": " + OneLine(e.what()));
   } catch (const cv::Exception& e) {
     // Anything OpenCV throws outside the parse (it should not) still becomes one line.
-    throw std::runtime_error(path + ": " + OneLine(e.err));
+    throw std::runtime_error(name + ": " + OneLine(e.err));
   }
+}
+
+}  // namespace
+
+LoadedCalibration LoadCalibration(const std::string& path, const CalibrationLoadOptions& options) {
+  options.Check();
+  return WithName(path, [&] { return ParseText(ReadSmallFile(path), options); });
+}
+
+LoadedCalibration ParseCalibration(const std::string& text, const std::string& name,
+                                   const CalibrationLoadOptions& options) {
+  options.Check();
+  return WithName(name, [&] { return ParseText(text, options); });
 }
 
 void SaveOpenCvCalibration(const std::string& path, const Camera& camera,

@@ -39,6 +39,12 @@ struct LoadedCalibration {
 LoadedCalibration LoadCalibration(const std::string& path,
                                   const CalibrationLoadOptions& options = {});
 
+// LoadCalibration on bytes already in memory: the same detection, parsers and checks, with
+// `name` in place of the path in messages ("<name>: ..."). It exists so that callers holding
+// the text (a fuzzer, a message from another process) need no temporary file.
+LoadedCalibration ParseCalibration(const std::string& text, const std::string& name,
+                                   const CalibrationLoadOptions& options = {});
+
 // Writes `camera` as the OpenCV FileStorage file LoadCalibration reads: image_width,
 // image_height, camera_matrix, distortion_coefficients (five zeros when the camera has none, as
 // OpenCV's sample does), camera_height and fps when set, avg_reprojection_error when `rms_px`

@@ -455,6 +455,30 @@ TEST(LoadCalibration, ParseErrorLineNumbersAreThoseOfTheFile) {
   }
 }
 
+// The in-memory entry point must be the file loader minus the file: same camera, same format,
+// same messages with the caller's name in place of the path.
+TEST(ParseCalibration, MatchesLoadCalibrationWithoutAFile) {
+  TempDir dir;
+  for (const char* text : {kDistortedYaml, kDistortedXml, kDistortedRos, kKittiCamToCam}) {
+    const LoadedCalibration from_file = LoadCalibration(dir.Write("c", text));
+    const LoadedCalibration from_text = ParseCalibration(text, "memory");
+    EXPECT_EQ(from_text.format, from_file.format);
+    ExpectSameK(from_text.camera.K, from_file.camera.K);
+    EXPECT_EQ(from_text.camera.distortion, from_file.camera.distortion);
+    EXPECT_EQ(from_text.camera.width, from_file.camera.width);
+  }
+  for (const std::string& bad :
+       {std::string(), std::string(" \n"), Replace(kDistortedYaml, "image_height: 720\n", ""),
+        std::string(5u << 20, 'x')}) {
+    try {
+      ParseCalibration(bad, "memory");
+      ADD_FAILURE() << "accepted " << bad.substr(0, 40);
+    } catch (const std::runtime_error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("memory: ", 0), 0u) << e.what();
+    }
+  }
+}
+
 TEST(LoadCalibration, MissingFileAndDirectoryAreErrors) {
   TempDir dir;
   const std::string missing = dir.Path("nope.yaml");
