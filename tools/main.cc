@@ -1,17 +1,51 @@
 // The `foeground` command-line tool: one binary, one subcommand per file (COLMAP's exe/ style).
 //
 // Exit codes: 0 success, 2 usage or argument error, 1 runtime error (unreadable input,
-// unwritable output, ...). Every error is one line on stderr.
+// unwritable output, ...), 130 interrupted by SIGINT. Every error is one line on stderr.
+#include <cctype>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <iostream>
 #include <stdexcept>
 
 #include <CLI/CLI.hpp>
+#include <opencv2/core/utils/logger.hpp>
 
 #include "tools/commands.h"
 
+namespace {
+
+// What reaches the terminal is one line: OpenCV's and CLI11's messages can span several.
+std::string OneLine(const std::string& text) {
+  std::string out;
+  bool space = false;
+  for (char c : text) {
+    if (std::isspace(static_cast<unsigned char>(c))) {
+      space = !out.empty();
+      continue;
+    }
+    if (space) out += ' ';
+    space = false;
+    out += c;
+  }
+  return out;
+}
+
+void PrintError(const char* what) { std::cerr << "foeground: " << OneLine(what) << "\n"; }
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  // FFmpeg logs decoder complaints (a truncated file, a corrupt macroblock) straight to stderr,
+  // many lines per frame; the tool reports such problems itself, in one line. 8 = AV_LOG_FATAL.
+  // A user who wants FFmpeg's view sets the variable (or OPENCV_FFMPEG_DEBUG) themselves.
+  setenv("OPENCV_FFMPEG_LOGLEVEL", "8", /*overwrite=*/0);
+  // OpenCV's own warnings ("[ WARN:0@0.1] ...") would likewise interleave with the one-line
+  // messages; OPENCV_LOG_LEVEL still overrides.
+  if (std::getenv("OPENCV_LOG_LEVEL") == nullptr) {
+    cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
+  }
   CLI::App app{"foeground: moving-object detection from a camera on a moving vehicle"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("foeground ") + FOEGROUND_VERSION);
@@ -28,16 +62,22 @@ int main(int argc, char** argv) {
     return app.exit(e);  // --help, --version
   } catch (const CLI::ParseError& e) {
     // One line, then a pointer to --help (CLI11's own message may be multi-line).
-    std::cerr << "foeground: " << e.what() << " (see --help)\n";
+    std::cerr << "foeground: " << OneLine(e.what()) << " (see --help)\n";
     return 2;
   } catch (const foeground::tools::UsageError& e) {
-    std::cerr << "foeground: " << e.what() << "\n";
+    PrintError(e.what());
     return 2;
+  } catch (const foeground::tools::Interrupted& e) {
+    PrintError(e.what());
+    return 130;
   } catch (const std::invalid_argument& e) {
-    std::cerr << "foeground: " << e.what() << "\n";
+    PrintError(e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "foeground: " << e.what() << "\n";
+    PrintError(e.what());
+    return 1;
+  } catch (...) {
+    std::cerr << "foeground: internal error: unknown exception\n";
     return 1;
   }
   return 0;

@@ -1,7 +1,9 @@
 // `foeground run`: the detector over a video or image sequence, writing frames.jsonl,
 // vectors.csv, masks/ and overlay.mp4 (README "Output formats").
+#include <signal.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -21,6 +23,37 @@
 
 namespace foeground::tools {
 namespace {
+
+// Set by the SIGINT handler, read once per frame: the run stops at a frame boundary and still
+// finishes (and renames) its outputs. A lock-free atomic is async-signal-safe to store to.
+std::atomic<bool> g_interrupted{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
+
+extern "C" void OnSigint(int) { g_interrupted.store(true); }
+
+// Installs the SIGINT handler for the lifetime of a run and restores the previous one after.
+// SA_RESETHAND: the first Ctrl-C asks for a clean stop, a second one kills as usual (a stuck
+// decoder must not make the tool unkillable from the terminal).
+class SigintGuard {
+ public:
+  SigintGuard() {
+    g_interrupted.store(false);
+    struct sigaction action = {};
+    action.sa_handler = OnSigint;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = SA_RESETHAND | SA_RESTART;
+    installed_ = sigaction(SIGINT, &action, &previous_) == 0;
+  }
+  ~SigintGuard() {
+    if (installed_) sigaction(SIGINT, &previous_, nullptr);
+  }
+  SigintGuard(const SigintGuard&) = delete;
+  SigintGuard& operator=(const SigintGuard&) = delete;
+
+ private:
+  struct sigaction previous_ = {};
+  bool installed_ = false;
+};
 
 struct RunArgs {
   std::string input;
@@ -120,29 +153,44 @@ void Run(const RunArgs& args) {
   wopt.mode = DetectionModeName(options.mode);
   RunWriter writer(args.out, size, wopt);
 
+  SigintGuard sigint;
   Progress progress(source->frame_count());
   int processed = 0;
   std::string stopped;
+  bool interrupted = false;
   do {
+    if (g_interrupted.load()) {
+      interrupted = true;
+      break;
+    }
+    const int index = source->next_index() - 1;
     if (frame.size() != size) {
-      stopped = args.input + ": frame " + std::to_string(source->next_index() - 1) + " is " +
+      stopped = source->FrameName(index) + ": frame " + std::to_string(index) + " is " +
                 std::to_string(frame.cols) + "x" + std::to_string(frame.rows) + ", expected " +
                 std::to_string(size.width) + "x" + std::to_string(size.height);
       break;
     }
-    const FrameResult result = pipeline.Process(frame);
+    FrameResult result;
+    try {
+      result = pipeline.Process(frame);
+    } catch (const std::exception& e) {
+      // The library refusing a frame is a property of this input, not of the command line (so
+      // exit 1, not 2 for its std::invalid_argument); the frames before it are still valid.
+      stopped = source->FrameName(index) + ": frame " + std::to_string(index) +
+                " cannot be processed: " + e.what();
+      break;
+    }
     writer.Write(frame, result);
     ++processed;
     progress.Update(processed);
     if (args.max_frames > 0 && processed >= args.max_frames) break;
   } while (source->Read(&frame));
-  if (stopped.empty()) stopped = source->error();
+  if (stopped.empty() && !interrupted) stopped = source->error();
   progress.Done();
   writer.Finish();
-  if (!stopped.empty()) {
-    throw std::runtime_error(stopped + " (outputs hold the " + std::to_string(processed) +
-                             " frames before it)");
-  }
+  const std::string kept = " (outputs hold the " + std::to_string(processed) + " frames before it)";
+  if (interrupted) throw Interrupted("interrupted at frame " + std::to_string(processed) + kept);
+  if (!stopped.empty()) throw std::runtime_error(stopped + kept);
 }
 
 }  // namespace

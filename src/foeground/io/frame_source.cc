@@ -39,6 +39,10 @@ class ImageListSource : public FrameSource {
     return true;
   }
   std::optional<int> frame_count() const override { return static_cast<int>(files_.size()); }
+  std::string FrameName(int index) const override {
+    if (index >= 0 && index < static_cast<int>(files_.size())) return files_[index];
+    return description_;
+  }
 
  private:
   std::vector<std::string> files_;

@@ -30,6 +30,8 @@ class FrameSource {
   virtual std::optional<double> fps() const { return std::nullopt; }
   // Number of frames, if known in advance (exact for image lists, an estimate for videos).
   virtual std::optional<int> frame_count() const { return std::nullopt; }
+  // What to name frame `index` in a message: its file for an image list, the video otherwise.
+  virtual std::string FrameName(int /*index*/) const { return description_; }
   // Index the next Read() returns.
   int next_index() const { return next_index_; }
   const std::string& error() const { return error_; }
