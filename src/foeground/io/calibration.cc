@@ -314,14 +314,102 @@ Camera CameraFromFileStorage(const cv::FileNode& root, CalibrationFormat* format
   return camera;
 }
 
+// OpenCV 4.6's XML reader dereferences NULL on some malformed input (found by fuzzing:
+// "<?xml p=", a header cut short), a crash that no try/catch contains. The text is therefore
+// checked to be well-formed XML of the shape FileStorage writes (declaration, comments,
+// elements with quoted attributes, balanced tags, text) before OpenCV sees it; a real
+// calibration file passes, a truncated or corrupted one gets a message instead of a crash.
+void CheckWellFormedXml(std::string_view text) {
+  auto name_char = [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.' ||
+           c == ':';
+  };
+  auto is_space = [](char c) { return std::isspace(static_cast<unsigned char>(c)) != 0; };
+  std::vector<std::string_view> open;
+  bool seen_element = false;
+  size_t i = 0;
+  auto fail = [&](const std::string& why) {
+    const long long line = std::count(text.begin(), text.begin() + std::min(i, text.size()), '\n');
+    Fail("parse error at line " + std::to_string(line + 1) + ": malformed XML (" + why + ")");
+  };
+  while (i < text.size()) {
+    if (text[i] != '<') {
+      ++i;
+      continue;
+    }
+    const std::string_view rest = text.substr(i);
+    if (StartsWith(rest, "<!--")) {
+      const size_t close = text.find("-->", i + 4);
+      if (close == std::string_view::npos) fail("unterminated comment");
+      i = close + 3;
+      continue;
+    }
+    // The declaration's attributes are read by the same OpenCV code as an element's (the
+    // second fuzzing crash was "<?xml o=?>"), so they get the same checks.
+    const bool declaration = StartsWith(rest, "<?");
+    const bool closing = StartsWith(rest, "</");
+    i += closing || declaration ? 2 : 1;
+    const size_t name_start = i;
+    while (i < text.size() && name_char(text[i])) ++i;
+    const std::string_view name = text.substr(name_start, i - name_start);
+    if (name.empty()) fail("tag without a name");
+    if (closing) {
+      while (i < text.size() && is_space(text[i])) ++i;
+      if (i >= text.size() || text[i] != '>') fail("unterminated closing tag");
+      if (open.empty() || open.back() != name) fail("</" + std::string(name) + "> does not match");
+      open.pop_back();
+      ++i;
+      continue;
+    }
+    for (;;) {
+      while (i < text.size() && is_space(text[i])) ++i;
+      if (i >= text.size()) fail("unterminated tag");
+      if (declaration && StartsWith(text.substr(i), "?>")) break;
+      if (!declaration && (text[i] == '>' || StartsWith(text.substr(i), "/>"))) break;
+      const size_t attr = i;
+      while (i < text.size() && name_char(text[i])) ++i;
+      if (i == attr || i >= text.size() || text[i] != '=') fail("attribute without a value");
+      ++i;
+      if (i >= text.size() || (text[i] != '"' && text[i] != '\'')) fail("unquoted attribute");
+      const size_t close = text.find(text[i], i + 1);
+      if (close == std::string_view::npos) fail("unterminated attribute");
+      i = close + 1;
+    }
+    if (declaration) {
+      i += 2;
+      continue;
+    }
+    seen_element = true;
+    if (text[i] == '>') {
+      open.push_back(name);
+      ++i;
+    } else {
+      i += 2;  // "/>"
+    }
+  }
+  if (!open.empty()) fail("<" + std::string(open.back()) + "> is never closed");
+  if (!seen_element) fail("no element");
+}
+
 Camera ParseFileStorage(const std::string& text, int header_lines_added,
                         CalibrationFormat* format) {
+  // cv::FileStorage reads a C string: a NUL byte would silently cut the text short (and, in a
+  // declaration, crash its XML reader: "<?xml o=\0?>", found by fuzzing).
+  if (text.find('\0') != std::string::npos) Fail("parse error: NUL byte in a text file");
+  if (StartsWith(Trim(text), "<")) CheckWellFormedXml(text);
   try {
     cv::FileStorage storage(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
     if (!storage.isOpened()) Fail(kUnrecognised);
     return CameraFromFileStorage(storage.root(), format);
+  } catch (const ContentError&) {
+    throw;
   } catch (const cv::Exception& e) {
     Fail(FileStorageErrorMessage(e, header_lines_added));
+  } catch (const std::exception& e) {
+    // Found by fuzzing: OpenCV 4.6's YAML parser lets std::length_error ("basic_string::
+    // _M_create") escape from the FileStorage constructor on some malformed aliases, which would
+    // reach the user as a message naming neither the file nor the problem.
+    Fail(std::string("parse error: OpenCV's YAML/XML parser gave up (") + e.what() + ")");
   }
 }
 

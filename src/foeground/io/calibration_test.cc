@@ -398,6 +398,15 @@ TEST(LoadCalibration, BadFilesGiveOneLineErrorsNamingPathAndField) {
       {"syntax.yaml", Replace(kDistortedYaml, "0., 0., 1. ]", "0., 0., 1. "), "parse error"},
       {"syntax.xml", Replace(kDistortedXml, "</camera_matrix>", "</camera_matrx>"), "parse error"},
       {"top_seq.yaml", "%YAML:1.0\n- 1\n- 2\n", "no key: value pairs"},
+      // Found by fuzz/calibration_opencv_fuzzer: OpenCV's parser throws std::length_error.
+      {"length_error.yaml", "%YAML:1.0\n s:3\n :", "parse error"},
+      // Found by fuzz/calibration_opencv_fuzzer: OpenCV's XML reader dereferences NULL.
+      {"cut_header.xml", "<?xml p=", "malformed XML (unquoted attribute)"},
+      {"nul.xml", std::string("<?xml o=\0?><a/>", 15), "NUL byte"},
+      {"bare_attr.xml", "<?xml o=?><a/>", "malformed XML (unquoted attribute)"},
+      {"cut.xml", std::string(kDistortedXml).substr(0, 300), "malformed XML"},
+      {"unquoted.xml", "<?xml version=\"1.0\"?>\n<opencv_storage a=1></opencv_storage>",
+       "parse error at line 2: malformed XML (unquoted attribute)"},
       {"kitti_missing.txt", Replace(kKittiCamToCam, "P_rect_02:", "P_rect_12:"),
        "missing key P_rect_02 (file has P_rect_00, P_rect_12)"},
       {"kitti_no_size.txt", Replace(kKittiCamToCam, "S_rect_02:", "S_rect_12:"),
