@@ -10,6 +10,7 @@ endif()
 
 option(FOEGROUND_BUILD_TESTS "Build the GoogleTest unit tests" ON)
 option(FOEGROUND_BUILD_BENCH "Build the Google Benchmark microbenchmarks" ON)
+option(FOEGROUND_BUILD_FUZZERS "Build the libFuzzer targets under fuzz/ (clang only)" OFF)
 
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video videoio calib3d features2d
              bgsegm)
@@ -57,4 +58,12 @@ if(FOEGROUND_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists
 endif()
 if(FOEGROUND_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/CMakeLists.txt)
   add_subdirectory(tests)
+endif()
+if(FOEGROUND_BUILD_FUZZERS)
+  # libFuzzer ships with clang only; gcc has no -fsanitize=fuzzer.
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "FOEGROUND_BUILD_FUZZERS needs clang (e.g. CXX=clang++-14), got "
+                        "${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_subdirectory(fuzz)
 endif()
