@@ -10,6 +10,8 @@ PKGS=(
   libopencv-dev libopencv-contrib-dev
   libeigen3-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  # scripts/fuzz.sh: clang with libFuzzer and the sanitizer runtimes (Debian 12: clang 14).
+  clang libclang-rt-14-dev
 )
 missing=()
 for p in "${PKGS[@]}"; do

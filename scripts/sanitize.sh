@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Builds the library, the tool and every test with AddressSanitizer and UndefinedBehaviorSanitizer
+# (gcc) in build-asan/ and runs the whole ctest suite there. Any report fails the run: UBSan
+# does not recover, ASan aborts, LeakSanitizer checks every test process at exit.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+flags="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
+# -O1 -g1: fast enough for the image tests, and stack traces with file:line. No NDEBUG, so
+# assertions are live too. The benchmarks are left out: they test speed, not correctness.
+cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Release \
+  -DCMAKE_CXX_FLAGS_RELEASE="-O1 -g1" -DCMAKE_CXX_FLAGS="$flags" \
+  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DFOEGROUND_BUILD_BENCH=OFF > /dev/null
+cmake --build build-asan -j2
+export ASAN_OPTIONS="abort_on_error=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+export LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp:print_suppressions=0"
+ctest --test-dir build-asan --output-on-failure -j2
