@@ -1,6 +1,7 @@
 // "Never crash, never lie": runs the real `foeground run` on broken, degenerate and interrupted
 // inputs (all generated here) and checks the exit code, the one-line message and that every
 // output file parses back and agrees with the others (README "Failure behaviour").
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -507,8 +508,10 @@ TEST_F(CliFailureTest, SigintStopsCleanlyAtAFrameBoundary) {
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
-    std::freopen(err.c_str(), "w", stderr);
-    std::freopen("/dev/null", "r", stdin);
+    // Only async-signal-safe calls between fork and exec: OpenCV may have started threads.
+    const int err_fd = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int null_fd = open("/dev/null", O_RDONLY);
+    if (err_fd < 0 || null_fd < 0 || dup2(err_fd, 2) < 0 || dup2(null_fd, 0) < 0) _exit(126);
     execl(FOEGROUND_CLI, FOEGROUND_CLI, "run", (dir_ / "seq").c_str(), "--out", out_.c_str(),
           static_cast<char*>(nullptr));
     _exit(127);

@@ -43,6 +43,14 @@ TEST_F(FrameSourceTest, DirectoryIsSortedByName) {
   EXPECT_EQ(*src->frame_count(), 3);
 }
 
+// Messages about a frame name its file when there is one (run's "frame N is WxH" error).
+TEST_F(FrameSourceTest, FrameNameIsTheImageFileOrTheInput) {
+  for (int i : {0, 1}) cv::imwrite((dir_ / ("f" + std::to_string(i) + ".png")).string(), Frame(i));
+  auto src = FrameSource::Open(dir_.string());
+  EXPECT_EQ(src->FrameName(1), (dir_ / "f1.png").string());
+  EXPECT_EQ(src->FrameName(7), dir_.string());  // out of range: the input itself
+}
+
 TEST_F(FrameSourceTest, PrintfPatternFromZeroOrOne) {
   for (int i = 1; i <= 3; ++i) {
     char name[32];
