@@ -53,7 +53,9 @@ class VideoSource : public FrameSource {
   explicit VideoSource(const std::string& path) : path_(path) {
     description_ = path;
     capture_.open(path, cv::CAP_FFMPEG);
-    if (!capture_.isOpened()) capture_.open(path, cv::CAP_ANY);
+    // No CAP_ANY fallback: the README promises what FFmpeg decodes, and the other backends
+    // (GStreamer) turned a file FFmpeg refuses into warnings on stderr and, under
+    // scripts/sanitize.sh, leaks from their plugin and USB-device scan.
     if (!capture_.isOpened()) throw std::runtime_error(path + ": cannot open as a video");
     const double f = capture_.get(cv::CAP_PROP_FPS);
     if (f > 0.0 && f < 1000.0) fps_ = f;
