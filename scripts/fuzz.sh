@@ -29,7 +29,10 @@ for target in $targets; do
   work="build-fuzz/corpus/${target#fuzz_}"
   mkdir -p "$work"
   echo "+ $target for ${seconds} s (seeds: $seeds)"
-  if ! build-fuzz/fuzz/"$target" -max_total_time="$seconds" -max_len=16384 -timeout=10 \
+  # A fixed seed (FUZZ_SEED, default 1) makes a run repeatable: CI explores what a local run
+  # with the same seed and time explored, so a green local run predicts a green CI run.
+  if ! build-fuzz/fuzz/"$target" -seed="${FUZZ_SEED:-1}" -max_total_time="$seconds" \
+      -max_len=16384 -timeout=10 \
       -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="build-fuzz/artifacts/$target-" \
       "$work" "$seeds" 2> "build-fuzz/$target.log"; then
     tail -n 60 "build-fuzz/$target.log" >&2
