@@ -396,7 +396,27 @@ Camera ParseFileStorage(const std::string& text, int header_lines_added,
   // cv::FileStorage reads a C string: a NUL byte would silently cut the text short (and, in a
   // declaration, crash its XML reader: "<?xml o=\0?>", found by fuzzing).
   if (text.find('\0') != std::string::npos) Fail("parse error: NUL byte in a text file");
-  if (StartsWith(Trim(text), "<")) CheckWellFormedXml(text);
+  if (StartsWith(Trim(text), "<")) {
+    CheckWellFormedXml(text);
+  } else {
+    // Found by fuzzing: OpenCV 4.6's YAML reader never returns on some lines that begin with a
+    // run of dashes but are not the document marker "---" (e.g. "----------ml ?>"). A
+    // calibration file has no such line, so it is refused before OpenCV sees it.
+    size_t start = 0;
+    int line = 1;
+    while (start < text.size()) {
+      size_t end = text.find('\n', start);
+      if (end == std::string::npos) end = text.size();
+      const std::string_view l(text.data() + start, end - start);
+      const std::string_view t = Trim(l);
+      if (StartsWith(t, "--") && t != "---") {
+        Fail("parse error at line " + std::to_string(line - header_lines_added) +
+             ": a line starting with dashes is not YAML a calibration file holds");
+      }
+      start = end + 1;
+      ++line;
+    }
+  }
   try {
     cv::FileStorage storage(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
     if (!storage.isOpened()) Fail(kUnrecognised);

@@ -625,3 +625,26 @@ TEST(LoadCalibration, ShippedUdacityCalibrationLoads) {
 
 }  // namespace
 }  // namespace foeground
+
+namespace foeground {
+namespace {
+
+// Found by fuzzing: OpenCV 4.6's YAML reader never returned on this input (a line of dashes
+// that is not the "---" marker). It must be refused at once, with the file name and line.
+TEST(ParseCalibration, DashLineThatHangsOpenCvIsRefused) {
+  const std::string text = "%YAML:1.0\n----------ml ?>?>\n<o---m-----------------------------9\ne";
+  try {
+    ParseCalibration(text, "hang.yaml");
+    FAIL() << "accepted";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("hang.yaml"), std::string::npos) << what;
+    EXPECT_NE(what.find("line 2"), std::string::npos) << what;
+  }
+  // The document marker itself stays valid.
+  EXPECT_THROW(ParseCalibration("%YAML:1.0\n---\nimage_width: 640\n", "ok.yaml"),
+               std::runtime_error);  // (missing keys, but parsed: not the dash error)
+}
+
+}  // namespace
+}  // namespace foeground
