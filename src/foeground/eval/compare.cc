@@ -311,18 +311,7 @@ nlohmann::json CompareReportToJson(const CompareReport& r) {
                          {"ms_per_frame", Num(row.ms_per_frame)},
                          {"total_ms", Num(row.total_ms)}};
     if (row.ego) {
-      const EgoMotionEvaluation& e = *row.ego;
-      jr["foe"] = {{"frames", e.foe_frames},
-                   {"median_px", Num(e.foe_median_px)},
-                   {"p90_px", Num(e.foe_p90_px)},
-                   {"mean_px", Num(e.foe_mean_px)},
-                   {"pred_null_truth_not", e.foe_pred_null_truth_not},
-                   {"truth_null_pred_not", e.foe_truth_null_pred_not}};
-      jr["speed"] = {{"frames", e.speed_frames},
-                     {"median_abs_kmh", Num(e.speed_median_abs_kmh)},
-                     {"percent_frames", e.speed_percent_frames},
-                     {"median_abs_percent", Num(e.speed_median_abs_percent)},
-                     {"pred_null_truth_not", e.speed_pred_null_truth_not}};
+      AddEgoMotionJson(*row.ego, &jr);
     }
     nlohmann::json frames = nlohmann::json::array();
     for (const CompareFrame& f : row.frames) {

@@ -240,6 +240,20 @@ EvalReport Evaluate(const EvalOptions& options) {
   return r;
 }
 
+void AddEgoMotionJson(const EgoMotionEvaluation& e, nlohmann::json* j) {
+  (*j)["foe"] = {{"frames", e.foe_frames},
+                 {"median_px", Num(e.foe_median_px)},
+                 {"p90_px", Num(e.foe_p90_px)},
+                 {"mean_px", Num(e.foe_mean_px)},
+                 {"pred_null_truth_not", e.foe_pred_null_truth_not},
+                 {"truth_null_pred_not", e.foe_truth_null_pred_not}};
+  (*j)["speed"] = {{"frames", e.speed_frames},
+                   {"median_abs_kmh", Num(e.speed_median_abs_kmh)},
+                   {"percent_frames", e.speed_percent_frames},
+                   {"median_abs_percent", Num(e.speed_median_abs_percent)},
+                   {"pred_null_truth_not", e.speed_pred_null_truth_not}};
+}
+
 nlohmann::json GroundTruthToJson(const GroundTruthSequence& gt) {
   return {
       {"format", GtFormatName(gt.format)},
@@ -288,17 +302,7 @@ nlohmann::json ReportToJson(const EvalReport& r) {
   }
   if (r.ego) {
     const EgoMotionEvaluation& e = *r.ego;
-    j["foe"] = {{"frames", e.foe_frames},
-                {"median_px", Num(e.foe_median_px)},
-                {"p90_px", Num(e.foe_p90_px)},
-                {"mean_px", Num(e.foe_mean_px)},
-                {"pred_null_truth_not", e.foe_pred_null_truth_not},
-                {"truth_null_pred_not", e.foe_truth_null_pred_not}};
-    j["speed"] = {{"frames", e.speed_frames},
-                  {"median_abs_kmh", Num(e.speed_median_abs_kmh)},
-                  {"percent_frames", e.speed_percent_frames},
-                  {"median_abs_percent", Num(e.speed_median_abs_percent)},
-                  {"pred_null_truth_not", e.speed_pred_null_truth_not}};
+    AddEgoMotionJson(e, &j);
   }
   if (r.vectors) {
     const VectorEvaluation& v = *r.vectors;

@@ -122,6 +122,9 @@ EvalReport Evaluate(const EvalOptions& options);
 // eval and compare reports.
 nlohmann::json GroundTruthToJson(const GroundTruthSequence& gt);
 
+// The "foe" and "speed" members of a report (eval and compare write the same ones).
+void AddEgoMotionJson(const EgoMotionEvaluation& e, nlohmann::json* j);
+
 nlohmann::json ReportToJson(const EvalReport& report);
 // A human-readable summary table.
 std::string FormatReport(const EvalReport& report);
