@@ -139,6 +139,7 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
   bool any = false;
   for (int c : count) any = any || c < min_live;
   if (!any) return;
+  const size_t num_old = points_.size();
 
   // Occupancy: where a new feature may go (not near a live track, not ignored, not at the border).
   occupancy_.create(size_, CV_8UC1);
@@ -200,6 +201,52 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
         velocities_.emplace_back(0.0f, 0.0f);
       }
     }
+  }
+  SeedVelocities(num_old, cell_w, cell_h);
+}
+
+// A new feature has no velocity of its own; starting its first LK from zero fails where the flow
+// is tens of pixels (the near road), and converges to a wrong, repetitive-texture match that
+// passes the forward-backward check (measured on the synthetic scenarios: such tracks point
+// backwards and read as movers). Its neighbours moved last frame: the component-wise median of
+// the live tracks' velocities in its grid cell (or the 3x3 cells around it when the cell has
+// fewer than three) is a far better start. Zero remains where no live track is near.
+void FeatureTracker::SeedVelocities(size_t num_old, int cell_w, int cell_h) {
+  if (num_old == 0 || num_old == points_.size()) return;
+  const int cols = options_.grid_cols, rows = options_.grid_rows;
+  cell_members_.assign(cols * rows, {});
+  auto cell_of = [&](const cv::Point2f& p) {
+    const int cx = std::clamp(static_cast<int>(p.x) / cell_w, 0, cols - 1);
+    const int cy = std::clamp(static_cast<int>(p.y) / cell_h, 0, rows - 1);
+    return std::make_pair(cx, cy);
+  };
+  for (size_t i = 0; i < num_old; ++i) {
+    const auto [cx, cy] = cell_of(points_[i]);
+    cell_members_[cy * cols + cx].push_back(static_cast<int>(i));
+  }
+  std::vector<float> vx, vy;
+  auto median = [](std::vector<float>* v) {
+    auto mid = v->begin() + v->size() / 2;
+    std::nth_element(v->begin(), mid, v->end());
+    return *mid;
+  };
+  for (size_t j = num_old; j < points_.size(); ++j) {
+    const auto [cx, cy] = cell_of(points_[j]);
+    vx.clear();
+    vy.clear();
+    for (int ring = 0; ring <= 1 && vx.size() < 3; ++ring) {
+      vx.clear();
+      vy.clear();
+      for (int y = std::max(0, cy - ring); y <= std::min(rows - 1, cy + ring); ++y) {
+        for (int x = std::max(0, cx - ring); x <= std::min(cols - 1, cx + ring); ++x) {
+          for (int i : cell_members_[y * cols + x]) {
+            vx.push_back(velocities_[i].x);
+            vy.push_back(velocities_[i].y);
+          }
+        }
+      }
+    }
+    if (vx.size() >= 3) velocities_[j] = cv::Point2f(median(&vx), median(&vy));
   }
 }
 

@@ -84,6 +84,8 @@ class FeatureTracker {
 
  private:
   void Detect(const cv::Mat& gray);
+  // Initial LK guesses for the features appended after index num_old (see the .cc).
+  void SeedVelocities(size_t num_old, int cell_w, int cell_h);
 
   FeatureTrackerOptions options_;
   cv::Mat ignore_mask_;
@@ -99,6 +101,7 @@ class FeatureTracker {
   std::vector<unsigned char> status_fw_, status_bw_;
   std::vector<float> err_fw_, err_bw_;
   cv::Mat occupancy_;
+  std::vector<std::vector<int>> cell_members_;  // live track indices per grid cell
   FeatureTrackerTimings timings_;
 };
 
