@@ -64,6 +64,15 @@ void GeometricClassifierOptions::Check() const {
   if (!(dense_grow_flow_tolerance_px >= 0.0)) fail("dense_grow_flow_tolerance_px", "must be >= 0");
   if (!(dense_grow_radius_px >= 0.0)) fail("dense_grow_radius_px", "must be >= 0");
   if (!(dense_max_road_flow_px > 0.0)) fail("dense_max_road_flow_px", "must be > 0");
+  if (dense_grow_intensity_tolerance < 0) fail("dense_grow_intensity_tolerance", "must be >= 0");
+  if (dense_support_px < 0) fail("dense_support_px", "must be >= 0");
+  if (!(object_depth_band_px >= 0.0)) fail("object_depth_band_px", "must be >= 0");
+  if (!(object_depth_margin >= 0.0)) fail("object_depth_margin", "must be >= 0");
+  if (!(object_depth_road_tolerance >= 0.0)) fail("object_depth_road_tolerance", "must be >= 0");
+  if (hull_min_tracks < 0) fail("hull_min_tracks", "must be >= 0");
+  if (!(cluster_radius_px >= 0.0)) fail("cluster_radius_px", "must be >= 0");
+  if (!(cluster_flow_tolerance_px >= 0.0)) fail("cluster_flow_tolerance_px", "must be >= 0");
+  if (!(cluster_flow_tolerance_rel >= 0.0)) fail("cluster_flow_tolerance_rel", "must be >= 0");
 }
 
 struct GeometricClassifier::Impl {
@@ -98,7 +107,7 @@ struct GeometricClassifier::Impl {
   std::vector<Eigen::Vector4d> grid_jacobian;
   // Full-resolution scratch images reused across frames: a fresh multi-megabyte cv::Mat per
   // frame costs page faults and zeroing (the label image alone is 4 bytes per pixel).
-  cv::Mat sparse, cc_labels, cc_stats, cc_centroids;
+  cv::Mat sparse, support, cc_labels, cc_stats, cc_centroids;
 
   Impl(const Camera& cam, std::optional<double> h, std::optional<double> f, cv::Size s,
        const GeometricClassifierOptions& o)
@@ -202,6 +211,11 @@ struct GeometricClassifier::Impl {
     double sys_ground = 0.0;          // systematic sigma of the bound (scale, road slope)
     bool has_ground = false;
     double s_par = 1.0;  // sigma of the radial component
+    double par = 0.0;    // radial flow (away from the FOE; toward it when reversing)
+    double road = 0.0;   // the road's radial flow at this pixel (when has_ground)
+    double fast = 0.0;   // radial flow minus the object-depth bound (> 0 = faster than static)
+    double sys_fast = 0.0;
+    bool has_fast = false;
   };
 
   // Per-track sums of residuals over recent frames (exponentially weighted). A residual below
@@ -212,6 +226,7 @@ struct GeometricClassifier::Impl {
   struct Accumulator {
     double perp = 0.0, v_perp = 0.0, sys_perp = 0.0;
     double back = 0.0, ground = 0.0, v_par = 0.0, v_ground = 0.0, sys_ground = 0.0;
+    double fast = 0.0, v_fast = 0.0, sys_fast = 0.0;
     int last_frame = -1;
   };
   std::unordered_map<std::int64_t, Accumulator> accumulators;
@@ -236,8 +251,18 @@ struct GeometricClassifier::Impl {
       a.v_ground = k2 * a.v_ground;
       a.sys_ground = k * a.sys_ground;
     }
+    if (ev.has_fast) {
+      a.fast = k * a.fast + ev.fast;
+      a.v_fast = k2 * a.v_fast + ev.s_par * ev.s_par;
+      a.sys_fast = k * a.sys_fast + ev.sys_fast;
+    } else {
+      a.fast = k * a.fast;
+      a.v_fast = k2 * a.v_fast;
+      a.sys_fast = k * a.sys_fast;
+    }
     a.last_frame = frame;
     double z = std::abs(a.perp) / std::sqrt(a.v_perp + a.sys_perp * a.sys_perp);
+    if (a.v_fast > 0.0) z = std::max(z, a.fast / std::sqrt(a.v_fast + a.sys_fast * a.sys_fast));
     z = std::max(z, a.back / std::sqrt(a.v_par));
     if (a.v_ground > 0.0) {
       z = std::max(z, a.ground / std::sqrt(a.v_ground + a.sys_ground * a.sys_ground));
@@ -267,6 +292,7 @@ struct GeometricClassifier::Impl {
     ev.sys_perp = d.norm() * sigma_foe / rho;
     ev.s_perp = std::sqrt(noise * noise + ev.sys_perp * ev.sys_perp);
     ev.back = -d_par;
+    ev.par = d_par;
     ev.s_par = noise;
     double z = std::abs(ev.perp) / ev.s_perp;         // direction
     z = std::max(z, std::max(0.0, ev.back) / noise);  // backwards along the radial line
@@ -277,11 +303,75 @@ struct GeometricClassifier::Impl {
         ev.ground = (1.0 - options.ground_margin) * g->norm() - d_par;
         ev.sys_ground = 0.1 * g->norm();  // road slope / pitch model error, beyond the margin
         ev.has_ground = true;
+        ev.road = g->norm();
         z = std::max(z, ev.ground / noise);  // slower than the road: farther
       }
     }
     ev.z = z;
     return ev;
+  }
+
+  // Object depth. Whatever is seen above a visible road point, in the same image column, stands
+  // behind it: the road point occludes nothing of it, so the object's foot is farther along the
+  // road. A static point there can flow no faster than the road does at that road point (the
+  // flow of a static point falls with depth), scaled to the point's own distance from the FOE:
+  // radial flow / rho <= the road's radial flow / rho at the nearest road track below. Faster:
+  // it is coming toward us (an oncoming car), which neither the direction test (its flow is
+  // radial) nor the ground bound (it is closer than the road behind it) can see. Parked cars and
+  // poles, standing still behind that road point, pass. The bound is the tighter the closer the
+  // road track below is to the object's foot; with sparse tracks it is loose by the gap.
+  void ObjectDepthTest(const std::vector<Eigen::Vector2d>& p0, const Eigen::Vector2d& foe,
+                       const std::vector<VectorLabel>& labels, std::vector<Evidence>* evidences) {
+    const double band = options.object_depth_band_px;
+    const int bins = std::max(1, static_cast<int>(std::ceil(size.width / band)));
+    struct RoadPoint {
+      double y, x, rate;  // rate = road radial flow / distance from the FOE
+    };
+    std::vector<std::vector<RoadPoint>> by_bin(bins);
+    auto bin_of = [&](double x) { return std::clamp(static_cast<int>(x / band), 0, bins - 1); };
+    const double noise = options.flow_noise_px;
+    for (size_t j = 0; j < p0.size(); ++j) {
+      const Evidence& ev = (*evidences)[j];
+      if (labels[j] == VectorLabel::kOutlier || !ev.has_ground) continue;
+      // Road-like: on the radial line and as fast as the road at its pixel.
+      if (std::abs(ev.perp) > 2.0 * ev.s_perp) continue;
+      if (std::abs(ev.par - ev.road) >
+          2.0 * noise + options.object_depth_road_tolerance * ev.road) {
+        continue;
+      }
+      const double rho = (p0[j] - foe).norm();
+      by_bin[bin_of(p0[j].x())].push_back({p0[j].y(), p0[j].x(), ev.road / rho});
+    }
+    for (auto& b : by_bin) {
+      std::sort(b.begin(), b.end(),
+                [](const RoadPoint& a, const RoadPoint& c) { return a.y < c.y; });
+    }
+    for (size_t i = 0; i < p0.size(); ++i) {
+      Evidence& ev = (*evidences)[i];
+      if (labels[i] == VectorLabel::kOutlier || !ev.usable) continue;
+      const double xi = p0[i].x(), yi = p0[i].y();
+      const RoadPoint* best = nullptr;
+      const int b0 = bin_of(xi);
+      for (int b = std::max(0, b0 - 1); b <= std::min(bins - 1, b0 + 1); ++b) {
+        const std::vector<RoadPoint>& v = by_bin[b];
+        auto it = std::upper_bound(v.begin(), v.end(), yi,
+                                   [](double y, const RoadPoint& rp) { return y < rp.y; });
+        for (; it != v.end(); ++it) {
+          if (best && it->y >= best->y) break;
+          if (std::abs(it->x - xi) <= band) {
+            best = &*it;
+            break;
+          }
+        }
+      }
+      if (!best) continue;
+      const double rho = (p0[i] - foe).norm();
+      const double bound = rho * best->rate;
+      ev.fast = ev.par - (1.0 + options.object_depth_margin) * bound;
+      ev.sys_fast = 0.1 * bound;
+      ev.has_fast = true;
+      ev.z = std::max(ev.z, ev.fast / ev.s_par);
+    }
   }
 
   FrameResult Classify(int frame_index, const std::vector<FlowVector>& vectors,
@@ -421,6 +511,10 @@ struct GeometricClassifier::Impl {
                              plane ? &*plane : nullptr, step);
         rep.z[i] = evidences[i].z;
       }
+      if (plane && step > 0.0 && options.object_depth_band_px > 0.0) {
+        ObjectDepthTest(p0, foe, r.labels, &evidences);
+        for (size_t i = 0; i < n; ++i) rep.z[i] = std::max(rep.z[i], evidences[i].z);
+      }
       scored = true;
     }
 
@@ -489,6 +583,7 @@ struct GeometricClassifier::Impl {
       cv::circle(sparse, p, options.mask_radius_px, 255, cv::FILLED);
       moving_points.push_back(p);
     }
+    if (options.hull_min_tracks > 0) FillTrackClusters(vectors, r.labels);
     rep.timings.masks_ms = watch.LapMs();
     const bool have_dense = options.dense && !gray.empty() && scored &&
                             Dense(prev_gray, gray, ego, plane ? &*plane : nullptr, step, sigma_foe);
@@ -497,11 +592,67 @@ struct GeometricClassifier::Impl {
       FuseDense(moving_points);
       cv::resize(moving_small, dense_full, size, 0, 0, cv::INTER_NEAREST);
       r.mask = dense_full.clone();
+      if (options.dense_support_px > 0 && !ego.stationary) {
+        // Dense pixels only near the objects the tracks found: DIS spreads an object's flow into
+        // the sky and the road around it, and a thin pole's tracks would otherwise seed a
+        // region the size of the sky behind it.
+        const cv::Mat k = cv::getStructuringElement(
+            cv::MORPH_ELLIPSE,
+            {2 * options.dense_support_px + 1, 2 * options.dense_support_px + 1});
+        cv::dilate(sparse, support, k);
+        cv::bitwise_and(r.mask, support, r.mask);
+      }
     }
     cv::bitwise_or(r.mask, sparse, r.mask);
     Objects(&r);
     rep.timings.masks_ms += watch.LapMs();
     return r;
+  }
+
+  // Sparse tracks sit on an object's corners and edges, not on its (often textureless) body:
+  // discs around them cover a fraction of it. Moving tracks are grouped into objects (single
+  // linkage: closer than cluster_radius_px and with similar flow, since one rigid object moves
+  // coherently and two neighbouring ones rarely alike) and each group of at least
+  // hull_min_tracks is filled by its convex hull. Cars, buses, cyclists and pedestrians are close
+  // to convex in the image; the hull never reaches beyond the outermost moving tracks.
+  void FillTrackClusters(const std::vector<FlowVector>& vectors,
+                         const std::vector<VectorLabel>& labels) {
+    std::vector<size_t> movers;
+    for (size_t i = 0; i < vectors.size(); ++i) {
+      if (labels[i] == VectorLabel::kMoving) movers.push_back(i);
+    }
+    const size_t m = movers.size();
+    std::vector<int> parent(m);
+    for (size_t a = 0; a < m; ++a) parent[a] = static_cast<int>(a);
+    auto find = [&](int a) {
+      while (parent[a] != a) a = parent[a] = parent[parent[a]];
+      return a;
+    };
+    const double r2 = options.cluster_radius_px * options.cluster_radius_px;
+    for (size_t a = 0; a < m; ++a) {
+      const FlowVector& va = vectors[movers[a]];
+      const Eigen::Vector2d fa = va.p1 - va.p0;
+      for (size_t b = a + 1; b < m; ++b) {
+        const FlowVector& vb = vectors[movers[b]];
+        if ((va.p1 - vb.p1).squaredNorm() > r2) continue;
+        const Eigen::Vector2d fb = vb.p1 - vb.p0;
+        const double tol = options.cluster_flow_tolerance_px +
+                           options.cluster_flow_tolerance_rel * std::max(fa.norm(), fb.norm());
+        if ((fa - fb).norm() > tol) continue;
+        parent[find(static_cast<int>(a))] = find(static_cast<int>(b));
+      }
+    }
+    std::unordered_map<int, std::vector<cv::Point>> groups;
+    for (size_t a = 0; a < m; ++a) {
+      const Eigen::Vector2d& p = vectors[movers[a]].p1;
+      groups[find(static_cast<int>(a))].emplace_back(cvRound(p.x()), cvRound(p.y()));
+    }
+    std::vector<cv::Point> hull;
+    for (const auto& [root, points] : groups) {
+      if (static_cast<int>(points.size()) < options.hull_min_tracks) continue;
+      cv::convexHull(points, hull);
+      cv::fillConvexPoly(sparse, hull, 255);
+    }
   }
 
   // Turns the per-pixel candidates (moving_small) into object regions, at the dense resolution:
@@ -543,6 +694,7 @@ struct GeometricClassifier::Impl {
       // Similarity to the seed's own flow, not the neighbour's: a smooth flow field (the road)
       // would otherwise let the region creep anywhere.
       const cv::Vec2f fp = flow.at<cv::Vec2f>(seed);
+      const int seed_intensity = prev_small.at<unsigned char>(seed);
       while (!stack.empty()) {
         const cv::Point p = stack.back();
         stack.pop_back();
@@ -558,9 +710,13 @@ struct GeometricClassifier::Impl {
           // Near the FOE everything static has near-zero flow too, so growth needs some
           // evidence, except in textureless pixels, where DIS's flow is the one propagated from
           // the object's own edges and the evidence test cannot run.
+          // Textureless pixels join only when they look like the seed: DIS also propagates an
+          // object's flow into the sky or the road beside it, whose brightness differs.
           if (zmap.at<float>(q) < options.dense_grow_min_z &&
               (!options.dense_grow_textureless ||
-               texture.at<float>(q) >= options.dense_min_texture)) {
+               texture.at<float>(q) >= options.dense_min_texture ||
+               std::abs(prev_small.at<unsigned char>(q) - seed_intensity) >
+                   options.dense_grow_intensity_tolerance)) {
             continue;
           }
           g = 255;

@@ -56,6 +56,13 @@ struct GeometricClassifierOptions {
   double ground_margin = 0.3;
   // Ground bound only this far below the horizon, pixels (near it the road's flow is tiny).
   double ground_min_below_horizon_px = 12.0;
+  // Object depth: a point seen above a road track (within object_depth_band_px columns,
+  // pixels; 0 = test off) stands behind it and, if static, flows at most (1 + margin) times as
+  // fast (relative to its distance from the FOE) as the road there. A track counts as road when
+  // its radial flow is within 2 sigma + object_depth_road_tolerance x the road's own.
+  double object_depth_band_px = 12.0;
+  double object_depth_margin = 0.3;
+  double object_depth_road_tolerance = 0.15;
   // Road region for the scale: within this lateral offset and distance range of the road
   // ahead, metres (with a nominal 1.5 m camera height when the height is unknown).
   double road_max_lateral_m = 5.0;
@@ -88,18 +95,31 @@ struct GeometricClassifierOptions {
   double dense_min_texture = 2e-4;
   // Sparse-only fallback / fusion: discs of this radius around moving tracks, pixels (>= 1).
   int mask_radius_px = 8;
+  // Moving tracks closer than cluster_radius_px (pixels) whose flows differ by less than
+  // cluster_flow_tolerance_px + cluster_flow_tolerance_rel x the larger flow belong to one
+  // object; an object of at least hull_min_tracks tracks is filled by their convex hull
+  // (0 = discs only).
+  int hull_min_tracks = 3;
+  double cluster_radius_px = 40.0;
+  double cluster_flow_tolerance_px = 1.5;
+  double cluster_flow_tolerance_rel = 0.25;
+  // Dense pixels count only within this distance of the track-based mask (discs and hulls),
+  // full-resolution pixels (0 = anywhere).
+  int dense_support_px = 12;
   // Objects smaller than this (full-resolution pixels) are dropped (>= 0).
   int min_object_area_px = 600;
   // A dense candidate region is kept only if this many moving tracks end in it (>= 1).
   int dense_min_tracks = 2;
   // Region growing from moving tracks: neighbouring pixels join when their dense flow differs
   // by less than this (dense-resolution pixels), up to this far from the track (full-res px).
-  double dense_grow_flow_tolerance_px = 0.3;
+  double dense_grow_flow_tolerance_px = 0.15;
   double dense_grow_radius_px = 60.0;
   // Grown pixels must themselves have at least this much per-pixel evidence (sigmas, >= 0).
   double dense_grow_min_z = 1.5;
   // ... except textureless pixels, which may join on flow similarity alone.
   bool dense_grow_textureless = true;
+  // ... and whose intensity differs from the seed pixel's by at most this (8-bit levels, >= 0).
+  int dense_grow_intensity_tolerance = 16;
   // The per-pixel ground bound is skipped where the road's flow exceeds this (full-res px):
   // DIS underestimates large displacements on the near road, which would read as "slower than
   // the road".

@@ -15,21 +15,26 @@ namespace {
 struct World {
   Camera camera;
   double height = 1.5, fps = 20.0, speed_kmh = 40.0, yaw_rate = 0.0;
-  enum Kind { kRoad, kParked, kLead, kPedestrian };
+  enum Kind { kRoad, kParked, kLead, kPedestrian, kOncoming };
   struct Point {
     Eigen::Vector3d X;  // world position at frame 0
     Kind kind;
   };
   std::vector<Point> points;
 
-  World() {
+  // with_oncoming: also an oncoming car in the other lane, its front face 30 m ahead at frame 0,
+  // driving toward us as fast as we drive.
+  explicit World(bool with_oncoming = false) {
     camera.width = 1280;
     camera.height = 720;
     camera.K << 900, 0, 640, 0, 900, 380, 0, 0, 1;
     std::mt19937 rng(4);
     std::uniform_real_distribution<double> u(0.0, 1.0);
+    // The road ends at the kerb where the car is parked (x = 3.5): road points beyond it would
+    // be seen through the parked car, which no camera does and which the object-depth test
+    // (a point seen above visible road stands behind it) rightly relies on.
     for (int i = 0; i < 700; ++i) {
-      points.push_back({{-7 + 14 * u(rng), height, 4 + 50 * u(rng)}, kRoad});
+      points.push_back({{-7 + 10.4 * u(rng), height, 4 + 50 * u(rng)}, kRoad});
     }
     for (int i = 0; i < 60; ++i) {  // parked car: side face at x = 3.5, 8..12 m, 0.3..1.4 m up
       points.push_back({{3.5, height - 0.3 - 1.1 * u(rng), 8 + 4 * u(rng)}, kParked});
@@ -40,6 +45,9 @@ struct World {
     for (int i = 0; i < 40; ++i) {  // pedestrian 10 m ahead, crossing right to left
       points.push_back(
           {{2.0 + 0.4 * u(rng), height - 1.7 * u(rng), 10.0 + 0.3 * u(rng)}, kPedestrian});
+    }
+    for (int i = 0; with_oncoming && i < 60; ++i) {
+      points.push_back({{-3.2 + 1.8 * u(rng), height - 0.3 - 1.1 * u(rng), 30.0}, kOncoming});
     }
   }
 
@@ -63,6 +71,8 @@ struct World {
         return p.X + Eigen::Vector3d(0, 0, 0.95 * Step() * t);
       case kPedestrian:
         return p.X + Eigen::Vector3d(-1.5 / fps * t, 0, 0);
+      case kOncoming:
+        return p.X - Eigen::Vector3d(0, 0, Step() * t);
       default:
         return p.X;
     }
@@ -99,7 +109,7 @@ struct World {
 };
 
 struct Tally {
-  int n[4] = {0, 0, 0, 0}, moving[4] = {0, 0, 0, 0};
+  int n[5] = {0, 0, 0, 0, 0}, moving[5] = {0, 0, 0, 0, 0};
   double Fraction(World::Kind k) const { return n[k] ? static_cast<double>(moving[k]) / n[k] : -1; }
 };
 
@@ -140,7 +150,7 @@ void RunAndCheck(const World& w) {
   // Crossing: flow off the radial lines, except along the horizon row where crossing motion is
   // itself radial.
   const double horizon = r.foe->y();
-  int low[4] = {0, 0, 0, 0}, low_moving[4] = {0, 0, 0, 0};
+  int low[5] = {0, 0, 0, 0, 0}, low_moving[5] = {0, 0, 0, 0, 0};
   for (size_t i = 0; i < kinds.size(); ++i) {
     if (r.vectors[i].p0.y() < horizon + 60.0) continue;
     ++low[kinds[i]];
@@ -175,6 +185,33 @@ TEST(GeometricClassifier, TurningDoesNotBreakIt) {
   World w;
   w.yaw_rate = 10.0 * M_PI / 180.0 / w.fps;  // 10 deg/s
   RunAndCheck(w);
+}
+
+// An oncoming car's flow is radial and faster than the road behind it: only the object-depth
+// test sees it. At 21-30 m and 95 px from the FOE it flows about 2.5 px/frame faster than a
+// static point standing there, while the bound is loose by the gap to the road track below
+// (here at most a few metres) plus the 30 % margin: a margin of several noise sigmas per frame.
+TEST(GeometricClassifier, OncomingCarIsCaughtByObjectDepth) {
+  World w(/*with_oncoming=*/true);
+  GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, SparseOnly());
+  std::mt19937 rng(11);
+  std::vector<World::Kind> kinds;
+  FrameResult r;
+  for (int t = 1; t <= 8; ++t) r = c.Classify(t, w.Vectors(t, &kinds, &rng), {}, {});
+  ASSERT_TRUE(r.foe.has_value()) << r.note;
+  const Tally tally = Count(r, kinds);
+  ASSERT_GT(tally.n[World::kOncoming], 20);
+  EXPECT_GT(tally.Fraction(World::kOncoming), 0.8);
+  EXPECT_LT(tally.Fraction(World::kParked), 0.05);
+  EXPECT_LT(tally.Fraction(World::kRoad), 0.02);
+
+  // With the test off, the same car passes as static structure closer than the road.
+  GeometricClassifierOptions off = SparseOnly();
+  off.object_depth_band_px = 0.0;
+  GeometricClassifier c_off(w.camera, w.height, w.fps, {1280, 720}, off);
+  std::mt19937 rng_off(11);
+  for (int t = 1; t <= 8; ++t) r = c_off.Classify(t, w.Vectors(t, &kinds, &rng_off), {}, {});
+  EXPECT_LT(Count(r, kinds).Fraction(World::kOncoming), 0.2);
 }
 
 TEST(GeometricClassifier, StoppedVehicleUsesStaticCameraLogic) {
