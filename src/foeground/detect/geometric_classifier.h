@@ -76,7 +76,7 @@ struct GeometricClassifierOptions {
   double scale_gate_sigma = 4.0;
   // A moving track needs this many other moving tracks within support_radius_px (pixels) to
   // keep its label (0 = no such requirement).
-  int min_support_tracks = 1;
+  int min_support_tracks = 2;
   double support_radius_px = 50.0;
   // Evidence z-score at which a frame is neutral for a track (see FrameLogOdds).
   double neutral_z = 2.5;
