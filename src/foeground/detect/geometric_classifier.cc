@@ -70,6 +70,7 @@ void GeometricClassifierOptions::Check() const {
   if (!(object_depth_margin >= 0.0)) fail("object_depth_margin", "must be >= 0");
   if (!(object_depth_road_tolerance >= 0.0)) fail("object_depth_road_tolerance", "must be >= 0");
   if (hull_min_tracks < 0) fail("hull_min_tracks", "must be >= 0");
+  if (mask_min_tracks < 1) fail("mask_min_tracks", "must be >= 1");
   if (!(cluster_radius_px >= 0.0)) fail("cluster_radius_px", "must be >= 0");
   if (!(cluster_flow_tolerance_px >= 0.0)) fail("cluster_flow_tolerance_px", "must be >= 0");
   if (!(cluster_flow_tolerance_rel >= 0.0)) fail("cluster_flow_tolerance_rel", "must be >= 0");
@@ -579,11 +580,9 @@ struct GeometricClassifier::Impl {
     std::vector<cv::Point> moving_points;
     for (size_t i = 0; i < n; ++i) {
       if (r.labels[i] != VectorLabel::kMoving) continue;
-      const cv::Point p(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
-      cv::circle(sparse, p, options.mask_radius_px, 255, cv::FILLED);
-      moving_points.push_back(p);
+      moving_points.emplace_back(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
     }
-    if (options.hull_min_tracks > 0) FillTrackClusters(vectors, r.labels);
+    FillTrackClusters(vectors, r.labels);
     rep.timings.masks_ms = watch.LapMs();
     const bool have_dense = options.dense && !gray.empty() && scored &&
                             Dense(prev_gray, gray, ego, plane ? &*plane : nullptr, step, sigma_foe);
@@ -649,9 +648,15 @@ struct GeometricClassifier::Impl {
     }
     std::vector<cv::Point> hull;
     for (const auto& [root, points] : groups) {
-      if (static_cast<int>(points.size()) < options.hull_min_tracks) continue;
-      cv::convexHull(points, hull);
-      cv::fillConvexPoly(sparse, hull, 255);
+      const int size = static_cast<int>(points.size());
+      if (size < options.mask_min_tracks) continue;
+      for (const cv::Point& p : points) {
+        cv::circle(sparse, p, options.mask_radius_px, 255, cv::FILLED);
+      }
+      if (options.hull_min_tracks > 0 && size >= options.hull_min_tracks) {
+        cv::convexHull(points, hull);
+        cv::fillConvexPoly(sparse, hull, 255);
+      }
     }
   }
 

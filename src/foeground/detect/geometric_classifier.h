@@ -76,7 +76,7 @@ struct GeometricClassifierOptions {
   double scale_gate_sigma = 4.0;
   // A moving track needs this many other moving tracks within support_radius_px (pixels) to
   // keep its label (0 = no such requirement).
-  int min_support_tracks = 2;
+  int min_support_tracks = 1;
   double support_radius_px = 50.0;
   // Evidence z-score at which a frame is neutral for a track (see FrameLogOdds).
   double neutral_z = 2.5;
@@ -100,6 +100,10 @@ struct GeometricClassifierOptions {
   // object; an object of at least hull_min_tracks tracks is filled by their convex hull
   // (0 = discs only).
   int hull_min_tracks = 3;
+  // Only objects of at least this many moving tracks enter the mask (>= 1): the labels keep
+  // smaller groups (a far pedestrian has two or three tracks), but as regions they are mostly
+  // a thin pole's or a lane edge's slipping tracks.
+  int mask_min_tracks = 3;
   double cluster_radius_px = 40.0;
   double cluster_flow_tolerance_px = 1.5;
   double cluster_flow_tolerance_rel = 0.25;
