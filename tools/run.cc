@@ -12,8 +12,6 @@
 #include <optional>
 #include <string>
 
-#include <opencv2/imgcodecs.hpp>
-
 #include "foeground/detect/pipeline.h"
 #include "foeground/io/calibration.h"
 #include "foeground/io/frame_source.h"
@@ -120,13 +118,7 @@ void Run(const RunArgs& args) {
     CalibrationLoadOptions load;
     load.kitti_camera = args.kitti_camera;
     camera = LoadCalibration(args.calib, load).camera;
-    if (camera.width > 0 && camera.height > 0 &&
-        (camera.width != size.width || camera.height != size.height)) {
-      throw std::runtime_error(args.calib + ": calibration is for " + std::to_string(camera.width) +
-                               "x" + std::to_string(camera.height) + " images but " + args.input +
-                               " is " + std::to_string(size.width) + "x" +
-                               std::to_string(size.height));
-    }
+    CheckCalibrationSize(camera, args.calib, size, args.input);
   } else {
     camera = Camera::Approximate(size.width, size.height);
     std::cerr << "foeground: no --calib: using an approximate camera (focal = image width, "
@@ -145,15 +137,7 @@ void Run(const RunArgs& args) {
   std::optional<double> height = args.calib.empty() ? args.camera_height : camera.camera_height_m;
 
   cv::Mat ignore;
-  if (!args.ignore_mask.empty()) {
-    ignore = cv::imread(args.ignore_mask, cv::IMREAD_GRAYSCALE);
-    if (ignore.empty()) throw std::runtime_error(args.ignore_mask + ": unreadable mask image");
-    if (ignore.size() != size) {
-      throw std::runtime_error(args.ignore_mask + ": mask is " + std::to_string(ignore.cols) + "x" +
-                               std::to_string(ignore.rows) + " but frames are " +
-                               std::to_string(size.width) + "x" + std::to_string(size.height));
-    }
-  }
+  if (!args.ignore_mask.empty()) ignore = ReadIgnoreMask(args.ignore_mask, size);
   if (!height && args.speed_kmh) {
     std::cerr << "foeground: camera height unknown: estimated from --speed-kmh\n";
   } else if (!height) {

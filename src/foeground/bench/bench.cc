@@ -13,7 +13,6 @@
 #include <thread>
 
 #include <opencv2/core/utility.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "foeground/core/stopwatch.h"
@@ -182,12 +181,7 @@ BenchResult RunBench(const BenchOptions& options) {
   Camera camera;
   if (!options.calib.empty()) {
     camera = LoadCalibration(options.calib).camera;
-    if (camera.width != result.native_size.width || camera.height != result.native_size.height) {
-      throw std::runtime_error(options.calib + ": calibration is for " +
-                               std::to_string(camera.width) + "x" + std::to_string(camera.height) +
-                               " images but " + options.input + " is " +
-                               SizeText(result.native_size));
-    }
+    CheckCalibrationSize(camera, options.calib, result.native_size, options.input);
   } else {
     camera = Camera::Approximate(result.native_size.width, result.native_size.height);
   }
@@ -201,12 +195,7 @@ BenchResult RunBench(const BenchOptions& options) {
 
   cv::Mat ignore;
   if (!options.ignore_mask.empty()) {
-    ignore = cv::imread(options.ignore_mask, cv::IMREAD_GRAYSCALE);
-    if (ignore.empty()) throw std::runtime_error(options.ignore_mask + ": unreadable mask image");
-    if (ignore.size() != result.native_size) {
-      throw std::runtime_error(options.ignore_mask + ": mask is " + SizeText(ignore.size()) +
-                               " but frames are " + SizeText(result.native_size));
-    }
+    ignore = ReadIgnoreMask(options.ignore_mask, result.native_size);
     if (resize) cv::resize(ignore, ignore, result.size, 0, 0, cv::INTER_NEAREST);
   }
 

@@ -593,6 +593,16 @@ LoadedCalibration ParseCalibration(const std::string& text, const std::string& n
   return WithName(name, [&] { return ParseText(text, options); });
 }
 
+void CheckCalibrationSize(const Camera& camera, const std::string& calib_name, cv::Size frame_size,
+                          const std::string& input_name) {
+  if (camera.width <= 0 || camera.height <= 0) return;
+  if (camera.width == frame_size.width && camera.height == frame_size.height) return;
+  throw std::runtime_error(calib_name + ": calibration is for " + std::to_string(camera.width) +
+                           "x" + std::to_string(camera.height) + " images but " + input_name +
+                           " is " + std::to_string(frame_size.width) + "x" +
+                           std::to_string(frame_size.height));
+}
+
 void SaveOpenCvCalibration(const std::string& path, const Camera& camera,
                            std::optional<double> rms_px, const std::string& comment) {
   try {

@@ -3,6 +3,8 @@
 #include <optional>
 #include <string>
 
+#include <opencv2/core.hpp>
+
 #include "foeground/core/camera.h"
 
 namespace foeground {
@@ -44,6 +46,12 @@ LoadedCalibration LoadCalibration(const std::string& path,
 // the text (a fuzzer, a message from another process) need no temporary file.
 LoadedCalibration ParseCalibration(const std::string& text, const std::string& name,
                                    const CalibrationLoadOptions& options = {});
+
+// Throws std::runtime_error "<calib_name>: calibration is for WxH images but <input_name> is
+// WxH" when `camera` has a known image size other than `frame_size`: the intrinsics of another
+// resolution would put every ray (and so FOE, road and speed) in the wrong place.
+void CheckCalibrationSize(const Camera& camera, const std::string& calib_name, cv::Size frame_size,
+                          const std::string& input_name);
 
 // Writes `camera` as the OpenCV FileStorage file LoadCalibration reads: image_width,
 // image_height, camera_matrix, distortion_coefficients (five zeros when the camera has none, as

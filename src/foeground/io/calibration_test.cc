@@ -646,5 +646,19 @@ TEST(ParseCalibration, DashLineThatHangsOpenCvIsRefused) {
                std::runtime_error);  // (missing keys, but parsed: not the dash error)
 }
 
+TEST(CheckCalibrationSize, RefusesAnotherImageSizeAndAcceptsAnUnknownOne) {
+  Camera camera = Camera::Approximate(1280, 720);
+  EXPECT_NO_THROW(CheckCalibrationSize(camera, "calib.yaml", cv::Size(1280, 720), "clip.mp4"));
+  try {
+    CheckCalibrationSize(camera, "calib.yaml", cv::Size(640, 360), "clip.mp4");
+    FAIL() << "no error for another image size";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "calib.yaml: calibration is for 1280x720 images but clip.mp4 is 640x360");
+  }
+  camera.width = camera.height = 0;  // unknown size: nothing to check
+  EXPECT_NO_THROW(CheckCalibrationSize(camera, "calib.yaml", cv::Size(640, 360), "clip.mp4"));
+}
+
 }  // namespace
 }  // namespace foeground

@@ -115,6 +115,18 @@ bool IsSafeIntegerPattern(const std::string& p) {
 
 }  // namespace
 
+cv::Mat ReadIgnoreMask(const std::string& path, cv::Size frame_size) {
+  cv::Mat mask = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  if (mask.empty()) throw std::runtime_error(path + ": unreadable mask image");
+  if (mask.size() != frame_size) {
+    throw std::runtime_error(path + ": mask is " + std::to_string(mask.cols) + "x" +
+                             std::to_string(mask.rows) + " but frames are " +
+                             std::to_string(frame_size.width) + "x" +
+                             std::to_string(frame_size.height));
+  }
+  return mask;
+}
+
 std::vector<std::string> ListImages(const std::string& dir) {
   std::vector<std::string> files;
   for (const fs::directory_entry& e : fs::directory_iterator(dir)) {

@@ -43,6 +43,11 @@ class FrameSource {
   std::string description_;
 };
 
+// Reads an ignore mask (8-bit image, non-zero = never track there, e.g. the ego vehicle's hood)
+// for frames of `frame_size`. Throws std::runtime_error "<path>: unreadable mask image" or
+// "<path>: mask is WxH but frames are WxH".
+cv::Mat ReadIgnoreMask(const std::string& path, cv::Size frame_size);
+
 // Lists the image files (by extension: png, jpg, jpeg, bmp, tif, tiff, ppm, pgm, webp) directly
 // inside `dir`, sorted by name.
 std::vector<std::string> ListImages(const std::string& dir);

@@ -2,6 +2,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
+#include <string>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -105,6 +107,29 @@ TEST_F(FrameSourceTest, VideoRoundTrip) {
   while (src->Read(&f)) ++n;
   EXPECT_EQ(n, 5);
   EXPECT_TRUE(src->error().empty());
+}
+
+TEST_F(FrameSourceTest, IgnoreMaskIsReadAsGrayAndMustFitTheFrames) {
+  const std::string path = (dir_ / "hood.png").string();
+  cv::Mat mask(48, 64, CV_8UC3, cv::Scalar(0, 0, 0));
+  mask.rowRange(40, 48).setTo(cv::Scalar(255, 255, 255));
+  cv::imwrite(path, mask);
+  const cv::Mat read = ReadIgnoreMask(path, cv::Size(64, 48));
+  EXPECT_EQ(read.type(), CV_8UC1);
+  EXPECT_EQ(cv::countNonZero(read), 8 * 64);
+  try {
+    ReadIgnoreMask(path, cv::Size(32, 24));
+    FAIL() << "no error for a mask of another size";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": mask is 64x48 but frames are 32x24");
+  }
+  const std::string missing = (dir_ / "missing.png").string();
+  try {
+    ReadIgnoreMask(missing, cv::Size(64, 48));
+    FAIL() << "no error for a missing mask";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), missing + ": unreadable mask image");
+  }
 }
 
 }  // namespace
