@@ -12,6 +12,24 @@ option(FOEGROUND_BUILD_TESTS "Build the GoogleTest unit tests" ON)
 option(FOEGROUND_BUILD_BENCH "Build the Google Benchmark microbenchmarks" ON)
 option(FOEGROUND_BUILD_FUZZERS "Build the libFuzzer targets under fuzz/ (clang only)" OFF)
 
+# Python bindings (python/). pybind11-dev is built for Debian's own interpreter, and the tests'
+# numpy and pytest come from Debian packages too, so the interpreter is /usr/bin/python3 even
+# when another python3 (pyenv, a venv) comes first on PATH. Override with -DPython_EXECUTABLE.
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter for the bindings")
+endif()
+find_package(Python 3 QUIET COMPONENTS Interpreter Development.Module)
+set(PYBIND11_FINDPYTHON ON)  # pybind11 uses the Python found above, not its own older search
+if(Python_FOUND)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+option(FOEGROUND_BUILD_PYTHON "Build the Python module (pybind11) and its pytest tests"
+       ${pybind11_FOUND})
+if(FOEGROUND_BUILD_PYTHON AND NOT pybind11_FOUND)
+  message(FATAL_ERROR "FOEGROUND_BUILD_PYTHON needs pybind11 and Python 3 development files "
+                      "(scripts/install-deps.sh installs pybind11-dev and python3-dev)")
+endif()
+
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video videoio calib3d features2d
              bgsegm)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -28,6 +46,10 @@ target_include_directories(foeground PUBLIC
 target_link_libraries(foeground PUBLIC ${OpenCV_LIBS} Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_options(foeground PRIVATE -Wall -Wextra -Wpedantic)
 target_compile_definitions(foeground PUBLIC FOEGROUND_VERSION="${PROJECT_VERSION}")
+if(FOEGROUND_BUILD_PYTHON)
+  # The static library is linked into the Python extension, a shared object.
+  set_target_properties(foeground PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
 
 if(FOEGROUND_BUILD_TESTS)
   enable_testing()
@@ -55,6 +77,9 @@ foreach(module core estimators flow geometry detect baselines io synth eval benc
 endforeach()
 
 add_subdirectory(tools)
+if(FOEGROUND_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 if(FOEGROUND_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()

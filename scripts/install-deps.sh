@@ -12,6 +12,8 @@ PKGS=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # scripts/fuzz.sh: clang with libFuzzer and the sanitizer runtimes (Debian 12: clang 14).
   clang libclang-rt-14-dev
+  # Python bindings (python/): pybind11 for Debian's own python3, numpy and pytest for its tests.
+  pybind11-dev python3-dev python3-numpy python3-pytest
 )
 missing=()
 for p in "${PKGS[@]}"; do
