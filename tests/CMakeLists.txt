@@ -15,6 +15,7 @@ foeground_cli_test(cli_compare_test)
 foeground_cli_test(cli_bench_test)
 foeground_cli_test(cli_classify_test)
 foeground_cli_test(cli_failure_test)
+foeground_cli_test(cli_help_test)
 
 # `cmake --install` + a consumer project using find_package(foeground).
 if(FOEGROUND_BUILD_TESTS)

@@ -85,7 +85,9 @@ void RegisterBench(CLI::App& app) {
       "  foeground bench data/udacity-highway/test_video.mp4 \\\n"
       "      --calib data/udacity-highway/calib.yaml --frames 300\n"
       "  foeground bench clip.mp4 --calib calib.yaml --mode paper --json bench.json\n"
-      "  foeground bench clip.mp4 --calib calib.yaml --no-dense --sweep");
+      "  foeground bench clip.mp4 --calib calib.yaml --no-dense --sweep\n"
+      "\n"
+      "See docs/bench.md.");
   cmd->add_option("input", args->options.input,
                   "Video file, directory of images (sorted by name), or printf pattern")
       ->required();

@@ -167,7 +167,8 @@ void RegisterCalibrate(CLI::App& app) {
       "      --out calib.yaml\n"
       "\n"
       "Images without the full board are listed on stderr as rejected and skipped; at least 3\n"
-      "usable images are needed. Prints the RMS reprojection error overall and per image.");
+      "usable images are needed. Prints the RMS reprojection error overall and per image.\n"
+      "See docs/calibrate.md.");
   sub->callback([args]() { RunCalibrate(*args); });
 }
 

@@ -94,7 +94,10 @@ void RegisterClassify(CLI::App& app) {
       "  foeground classify --tracks vo_tracks.csv --calib data/udacity-highway/calib.yaml \\\n"
       "      --out labels.csv\n"
       "  foeground classify --tracks tracks.csv --calib calib_cam_to_cam.txt \\\n"
-      "      --camera-height 1.65 --fps 10 --mode paper --offline --out labels.csv");
+      "      --camera-height 1.65 --fps 10 --mode paper --offline --out labels.csv\n"
+      "\n"
+      "Exit codes: 0 success, 2 bad arguments, 1 unreadable or malformed file. See\n"
+      "docs/classify.md.");
   cmd->add_option("--tracks", args->tracks, "Tracked points: CSV frame,track_id,x,y")->required();
   cmd->add_option("--calib", args->calib,
                   "Calibration: OpenCV YAML/XML, KITTI calib_cam_to_cam.txt or ROS camera_info")

@@ -17,6 +17,15 @@ void RegisterEval(CLI::App& app) {
   auto json_path = std::make_shared<std::string>();
   CLI::App* cmd = app.add_subcommand(
       "eval", "Score detector output against ground-truth masks and truth (docs/eval.md)");
+  cmd->footer(
+      "--pred is the output directory of foeground run; --gt a foeground synth sequence, a\n"
+      "CDnet 2014 sequence (or its groundtruth folder) or a folder of DAVIS masks.\n"
+      "\n"
+      "Examples:\n"
+      "  foeground synth --scenario overtake --out /tmp/overtake\n"
+      "  foeground run /tmp/overtake/frames --calib /tmp/overtake/calib.yaml --out /tmp/pred\n"
+      "  foeground eval --pred /tmp/pred --gt /tmp/overtake --json /tmp/eval.json\n"
+      "  foeground eval --pred out/davis --gt ../shared/data/davis-car-shadow/masks --min-iou 0.3");
   cmd->add_option("--pred", options->pred_dir, "Detector output directory (foeground run)")
       ->required();
   cmd->add_option("--gt", options->gt_dir,

@@ -57,6 +57,15 @@ int main(int argc, char** argv) {
   foeground::tools::RegisterCompare(app);
   foeground::tools::RegisterBench(app);
   foeground::tools::RegisterClassify(app);
+  // After the subcommands: CLI11 copies a parent's footer into subcommands made after it.
+  app.footer(
+      "Examples:\n"
+      "  foeground run data/udacity-highway/test_video.mp4 \\\n"
+      "      --calib data/udacity-highway/calib.yaml --out out/udacity\n"
+      "  foeground run --help\n"
+      "\n"
+      "Exit codes: 0 success, 2 usage error, 1 runtime error, 130 interrupted (Ctrl-C).\n"
+      "Each subcommand has a page docs/<subcommand>.md; README.md \"Usage\" lists them all.");
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {

@@ -204,7 +204,10 @@ void RegisterRun(CLI::App& app) {
       "      --calib data/udacity-highway/calib.yaml --out out/udacity\n"
       "  foeground run kitti/frames --calib calib_cam_to_cam.txt --camera-height 1.65 \\\n"
       "      --fps 10 --out out/kitti --no-video\n"
-      "  foeground run 'frames/%06d.png' --calib calib.yaml --out out/x");
+      "  foeground run 'frames/%06d.png' --calib calib.yaml --out out/x\n"
+      "\n"
+      "Outputs: frames.jsonl, vectors.csv, masks/%06d.png, overlay.mp4. Exit codes: 0 success,\n"
+      "2 bad arguments, 1 unreadable input or unwritable output, 130 Ctrl-C. See docs/run.md.");
   cmd->add_option("input", args->input,
                   "Video file, directory of images (sorted by name), or printf pattern")
       ->required();

@@ -19,6 +19,14 @@ void RegisterSynth(CLI::App& app) {
   for (const auto& n : synth::ScenarioNames()) names += (names.empty() ? "" : ", ") + n;
   CLI::App* cmd = app.add_subcommand(
       "synth", "Render a synthetic driving scene with exact ground truth (docs/synth.md)");
+  cmd->footer(
+      "Writes DIR/frames/%06d.png, DIR/groundtruth/gt%06d.png, DIR/truth.jsonl (FOE, speed,\n"
+      "object boxes per frame) and DIR/calib.yaml.\n"
+      "\n"
+      "Examples:\n"
+      "  foeground synth --scenario overtake --out out/synth/overtake\n"
+      "  foeground synth --scenario curve --frames 30 --size 480x270 --seed 3 --out /tmp/curve\n"
+      "  foeground run /tmp/curve/frames --calib /tmp/curve/calib.yaml --out /tmp/curve/run");
   cmd->add_option("--scenario", options->scenario, "Scenario: " + names)->required();
   cmd->add_option("--out", options->out_dir, "Output directory")->required();
   cmd->add_option("--frames", options->frames, "Number of frames")->capture_default_str();
