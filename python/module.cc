@@ -200,6 +200,7 @@ class FrameReader {
     bool ok = false;
     {
       py::gil_scoped_release release;
+      const std::lock_guard<std::mutex> lock(mutex_);
       ok = source_->Read(&frame);
     }
     if (!ok) {
@@ -216,6 +217,8 @@ class FrameReader {
  private:
   std::unique_ptr<FrameSource> source_;
   bool done_ = false;
+  // Two threads iterating one reader take turns (the GIL is released while decoding).
+  std::mutex mutex_;
 };
 
 // One row per classified point, as `foeground classify` writes them, plus each frame's Result.
@@ -382,7 +385,8 @@ void BindModule(py::module_& m) {
       .def_property_readonly("frame_count", &FrameReader::frame_count,
                              "Number of frames if known in advance (an estimate for videos)");
   m.def(
-      "frames", [](py::handle path) { return FrameReader(path); }, py::arg("path"),
+      "frames", [](py::handle path) { return std::make_unique<FrameReader>(path); },
+      py::arg("path"),
       "An iterator over the frames of a video, image directory or printf pattern.");
 
   py::class_<Classification>(m, "Classification",

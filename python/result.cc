@@ -79,8 +79,9 @@ cv::Mat FrameFromNumpy(py::handle frame, const char* what, py::array* keep) {
   }
   // Strided views (a crop, a channel slice) are copied once into C order.
   *keep = py::array_t<std::uint8_t, py::array::c_style>::ensure(array);
+  // The library only reads frames, so a read-only array is fine (cv::Mat has no const view).
   return cv::Mat(static_cast<int>(keep->shape(0)), static_cast<int>(keep->shape(1)),
-                 bgr ? CV_8UC3 : CV_8UC1, keep->mutable_data());
+                 bgr ? CV_8UC3 : CV_8UC1, const_cast<void*>(keep->data()));
 }
 
 Result ToPython(const FrameResult& result) {

@@ -34,7 +34,8 @@ void BindResult(pybind11::module_& m);
 
 // A view of a numpy frame as a cv::Mat (no copy when it is C-contiguous): uint8, HxW, HxWx1 or
 // HxWx3 (BGR). Raises TypeError for another dtype and ValueError for another shape, naming
-// `what`. `keep` receives the array the Mat points into; it must outlive the Mat.
+// `what`. `keep` receives the array the Mat points into; it must outlive the Mat, and the Mat
+// must not be written (the array may be read-only).
 cv::Mat FrameFromNumpy(pybind11::handle frame, const char* what, pybind11::array* keep);
 
 // A numpy array sharing the Mat's (continuous, 8-bit) pixels: HxW or HxWxC.

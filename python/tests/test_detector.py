@@ -115,6 +115,12 @@ def test_grayscale_strided_and_bgr_inputs(clip_frames):
     for a, b in zip(reference, strided):
         np.testing.assert_array_equal(a.points, b.points)
         np.testing.assert_array_equal(a.labels, b.labels)
+    # Read-only arrays are read in place.
+    frozen = [f.copy() for f in frames]
+    for f in frozen:
+        f.setflags(write=False)
+    for a, b in zip(reference, process_all(foeground.Detector(CALIB), frozen)):
+        np.testing.assert_array_equal(a.labels, b.labels)
     # Grayscale HxW and HxWx1 are accepted and give the same vectors as each other.
     gray = [f.mean(axis=2).astype(np.uint8) for f in frames]
     flat = process_all(foeground.Detector(CALIB), gray)
@@ -206,3 +212,21 @@ def test_frames_reader():
     assert len(frames) == 38
     assert frames[0].shape == (720, 1280, 3) and frames[0].dtype == np.uint8
     assert list(reader) == []  # exhausted
+
+
+def test_detectors_in_threads_match_sequential_runs(clip_frames):
+    # The GIL is released during process(): detectors in other threads run meanwhile and give
+    # the results they give alone.
+    import concurrent.futures
+
+    frames = clip_frames[:6]
+
+    def run(mode):
+        return [r.labels for r in process_all(foeground.Detector(CALIB, mode=mode), frames)]
+
+    alone = {mode: run(mode) for mode in ("geometric", "paper")}
+    with concurrent.futures.ThreadPoolExecutor(2) as pool:
+        threaded = dict(zip(alone, pool.map(run, alone)))
+    for mode in alone:
+        for a, b in zip(alone[mode], threaded[mode]):
+            np.testing.assert_array_equal(a, b)
