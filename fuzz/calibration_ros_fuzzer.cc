@@ -1,6 +1,7 @@
 // libFuzzer target: ROS camera_info YAML (no %YAML directive) through ParseCalibration. Inputs
 // the sniffer would send to another parser are rejected (-1 keeps them out of the corpus), so
-// the time goes to the ROS path: the in-memory "%YAML" prefix and the line-number shift.
+// the time goes to the ROS path: sniffed by its column-0 camera_matrix key, read by
+// yaml::Parse.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -17,5 +18,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return f == foeground::CalibrationFormat::kRosCameraInfo ||
            f == foeground::CalibrationFormat::kOpenCv;
   });
+  foeground::fuzz::CheckYamlReader(text);
   return 0;
 }

@@ -16,10 +16,13 @@
 #include <stdexcept>
 #include <string_view>
 #include <system_error>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
+
+#include "foeground/io/yaml_reader.h"
 
 namespace foeground {
 namespace {
@@ -34,14 +37,23 @@ constexpr char kUnrecognised[] =
     "not a recognised calibration format (OpenCV YAML/XML, KITTI calib_cam_to_cam.txt, ROS "
     "camera_info)";
 
-// A problem with the file's content. LoadCalibration prefixes the path and rethrows it as a
-// std::runtime_error, so the parsers below never need to know the path.
+// A problem with the file's content, at a line when one is known. LoadCalibration prefixes
+// "<path>: " (or "<path>:<line>: ") and rethrows it as a std::runtime_error, so the parsers
+// below never need to know the path.
 class ContentError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit ContentError(const std::string& message, int line = 0)
+      : std::runtime_error(message), line_(line) {}
+  int line() const { return line_; }
+
+ private:
+  int line_;
 };
 
 [[noreturn]] void Fail(const std::string& message) { throw ContentError(message); }
+[[noreturn]] void FailAt(int line, const std::string& message) {
+  throw ContentError(message, line);
+}
 
 // Messages end up as one line on a terminal: OpenCV's own messages contain newlines.
 std::string OneLine(const std::string& text) {
@@ -124,8 +136,13 @@ std::string ReadSmallFile(const std::string& path) {
 
 enum class Container { kFileStorage, kKitti, kRosYaml, kUnknown };
 
-Container Sniff(std::string_view text) {
+std::string_view WithoutByteOrderMark(std::string_view text) {
   if (StartsWith(text, "\xEF\xBB\xBF")) text.remove_prefix(3);  // UTF-8 byte-order mark
+  return text;
+}
+
+Container Sniff(std::string_view text) {
+  text = WithoutByteOrderMark(text);
   const std::string_view head = Trim(text);
   if (StartsWith(head, "%YAML") || StartsWith(head, "<?xml") ||
       StartsWith(head, "<opencv_storage")) {
@@ -149,36 +166,32 @@ Container Sniff(std::string_view text) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// cv::FileStorage (OpenCV YAML/XML, and ROS camera_info YAML given an in-memory header).
+// OpenCV FileStorage YAML/XML and ROS camera_info YAML, read from the tree of yaml::Parse (or
+// from cv::FileStorage's XML nodes turned into the same tree).
 
-std::string NodeTypeName(const cv::FileNode& node) {
-  if (node.isInt()) return "an integer";
-  if (node.isReal()) return "a real number";
-  if (node.isString()) return "a string";
-  if (node.isSeq()) return "a sequence";
-  if (node.isMap()) return "a map";
-  return "nothing";
-}
+using yaml::Node;
 
-bool IsMissing(const cv::FileNode& node) { return node.empty() || node.isNone(); }
+bool IsMissing(const Node* node) { return node == nullptr || node->kind == Node::Kind::kNull; }
 
-std::optional<int> ReadInt(const cv::FileNode& root, const std::string& key, bool required) {
-  const cv::FileNode node = root[key];
+std::string TypeName(const Node& node) { return yaml::KindName(node.kind); }
+
+std::optional<int> ReadInt(const Node& root, const std::string& key, bool required) {
+  const Node* node = root.Find(key);
   if (IsMissing(node)) {
     if (required) Fail("missing key " + key);
     return std::nullopt;
   }
-  if (!node.isInt()) Fail(key + " must be an integer (got " + NodeTypeName(node) + ")");
-  return static_cast<int>(node);
+  if (node->kind != Node::Kind::kInt) {
+    Fail(key + " must be an integer (got " + TypeName(*node) + ")");
+  }
+  return static_cast<int>(node->number);
 }
 
-std::optional<double> ReadReal(const cv::FileNode& root, const std::string& key) {
-  const cv::FileNode node = root[key];
+std::optional<double> ReadReal(const Node& root, const std::string& key) {
+  const Node* node = root.Find(key);
   if (IsMissing(node)) return std::nullopt;
-  if (!node.isInt() && !node.isReal()) {
-    Fail(key + " must be a number (got " + NodeTypeName(node) + ")");
-  }
-  return static_cast<double>(node);
+  if (!node->IsNumber()) Fail(key + " must be a number (got " + TypeName(*node) + ")");
+  return node->number;
 }
 
 struct MatrixValues {
@@ -188,41 +201,43 @@ struct MatrixValues {
   bool has_dt = false;       // OpenCV's opencv-matrix carries an element type; ROS does not
 };
 
-// Reads {rows, cols, data} by hand rather than with `node >> cv::Mat`: OpenCV asserts (with a
-// multi-line message) on a size mismatch and silently turns a string element into DBL_MAX.
-MatrixValues ReadMatrix(const cv::FileNode& root, const std::string& key) {
-  const cv::FileNode node = root[key];
+// Reads {rows, cols, data} element by element, checking each: OpenCV's `node >> cv::Mat` would
+// assert (with a multi-line message) on a size mismatch and turn a string element into DBL_MAX.
+MatrixValues ReadMatrix(const Node& root, const std::string& key) {
+  const Node* node = root.Find(key);
   if (IsMissing(node)) Fail("missing key " + key);
-  if (!node.isMap()) {
-    Fail(key + " must be a matrix with rows, cols and data (got " + NodeTypeName(node) + ")");
+  if (node->kind != Node::Kind::kMap) {
+    Fail(key + " must be a matrix with rows, cols and data (got " + TypeName(*node) + ")");
   }
   MatrixValues m;
   for (const char* part : {"rows", "cols"}) {
-    const cv::FileNode n = node[part];
+    const Node* n = node->Find(part);
     if (IsMissing(n)) Fail(key + ": missing key " + part);
-    if (!n.isInt()) Fail(key + ": " + part + " must be an integer (got " + NodeTypeName(n) + ")");
-    const int v = static_cast<int>(n);
+    if (n->kind != Node::Kind::kInt) {
+      Fail(key + ": " + part + " must be an integer (got " + TypeName(*n) + ")");
+    }
+    const int v = static_cast<int>(n->number);
     if (v < 0) Fail(key + ": " + part + " must be >= 0");
     (std::strcmp(part, "rows") == 0 ? m.rows : m.cols) = v;
   }
-  m.has_dt = !IsMissing(node["dt"]);
-  const cv::FileNode data = node["data"];
+  m.has_dt = !IsMissing(node->Find("dt"));
+  const Node* data = node->Find("data");
   if (IsMissing(data)) Fail(key + ": missing key data");
-  // OpenCV stores a one-element sequence as a scalar in some writers; accept both.
-  std::vector<cv::FileNode> elements;
-  if (data.isSeq()) {
-    for (const cv::FileNode& e : data) elements.push_back(e);
-  } else if (data.isInt() || data.isReal()) {
+  // OpenCV's XML reader gives a one-element sequence as a scalar; accept both.
+  std::vector<const Node*> elements;
+  if (data->kind == Node::Kind::kSeq) {
+    for (const Node& e : data->items) elements.push_back(&e);
+  } else if (data->IsNumber()) {
     elements.push_back(data);
   } else {
-    Fail(key + ": data must be a sequence of numbers (got " + NodeTypeName(data) + ")");
+    Fail(key + ": data must be a sequence of numbers (got " + TypeName(*data) + ")");
   }
   for (size_t i = 0; i < elements.size(); ++i) {
-    if (!elements[i].isInt() && !elements[i].isReal()) {
+    if (!elements[i]->IsNumber()) {
       Fail(key + ": data[" + std::to_string(i) + "] is not a number (got " +
-           NodeTypeName(elements[i]) + ")");
+           TypeName(*elements[i]) + ")");
     }
-    m.data.push_back(static_cast<double>(elements[i]));
+    m.data.push_back(elements[i]->number);
   }
   if (static_cast<long long>(m.data.size()) != static_cast<long long>(m.rows) * m.cols) {
     Fail(key + ": data has " + std::to_string(m.data.size()) + " values but the matrix is " +
@@ -231,36 +246,11 @@ MatrixValues ReadMatrix(const cv::FileNode& root, const std::string& key) {
   return m;
 }
 
-// OpenCV reports YAML/XML syntax errors as cv::Exception with err = the parser function name and
-// func = "(<line>): <message>"; turn that into "parse error at line N: message".
-std::string FileStorageErrorMessage(const cv::Exception& e, int header_lines_added) {
-  const std::string& where = e.func;
-  if (e.code == cv::Error::StsParseError && StartsWith(where, "(")) {
-    const size_t close = where.find("):");
-    if (close != std::string::npos) {
-      const std::optional<double> line = ParseNumber(std::string_view(where).substr(1, close - 1));
-      if (line) {
-        return "parse error at line " +
-               std::to_string(static_cast<long long>(*line) - header_lines_added) + ": " +
-               OneLine(where.substr(close + 2));
-      }
-    }
-    return "parse error: " + OneLine(where);
-  }
-  return std::string(kUnrecognised) + " (OpenCV: " + OneLine(e.err) + ")";
-}
-
-Camera CameraFromFileStorage(const cv::FileNode& root, CalibrationFormat* format) {
-  if (!root.isMap() || root.size() == 0) {
+Camera CameraFromTree(const Node& root, CalibrationFormat* format) {
+  // Repeated keys never get here: yaml::Parse and TreeFromFileNode refuse them.
+  if (root.kind != Node::Kind::kMap || root.keys.empty()) {
     Fail(std::string("no key: value pairs at the top level; ") + kUnrecognised);
   }
-  // FileStorage keeps both copies of a repeated key and answers lookups with one of them; a
-  // repeated key in a calibration file is a merge accident that should not pass silently.
-  std::vector<std::string> keys = root.keys();
-  std::sort(keys.begin(), keys.end());
-  const auto dup = std::adjacent_find(keys.begin(), keys.end());
-  if (dup != keys.end()) Fail("duplicate key " + *dup);
-
   Camera camera;
   camera.width = *ReadInt(root, "image_width", true);
   camera.height = *ReadInt(root, "image_height", true);
@@ -287,12 +277,12 @@ Camera CameraFromFileStorage(const cv::FileNode& root, CalibrationFormat* format
   camera.distortion = d.data;
 
   if (*format == CalibrationFormat::kRosCameraInfo) {
-    const cv::FileNode model = root["distortion_model"];
+    const Node* model = root.Find("distortion_model");
     if (IsMissing(model)) Fail("missing key distortion_model");
-    if (!model.isString()) {
-      Fail("distortion_model must be a string (got " + NodeTypeName(model) + ")");
+    if (model->kind != Node::Kind::kString) {
+      Fail("distortion_model must be a string (got " + TypeName(*model) + ")");
     }
-    const std::string name = static_cast<std::string>(model);
+    const std::string& name = model->text;
     // ROS's two OpenCV-compatible models; "equidistant" (fisheye) is a different projection
     // that Camera cannot represent, so it is refused rather than misread.
     size_t expected = 0;
@@ -314,6 +304,66 @@ Camera CameraFromFileStorage(const cv::FileNode& root, CalibrationFormat* format
   return camera;
 }
 
+// OpenCV FileStorage YAML and ROS camera_info YAML: our own reader (yaml_reader.h), because
+// OpenCV 4.6's YAML reader never returns on some malformed inputs (found by fuzzing).
+Camera ParseYaml(const std::string& text, CalibrationFormat* format) {
+  Node root;
+  try {
+    root = yaml::Parse(text);
+  } catch (const yaml::ParseError& e) {
+    FailAt(e.line(), e.what());
+  }
+  return CameraFromTree(root, format);
+}
+
+// cv::FileStorage's XML nodes as the tree yaml::Parse gives, so that one function reads the
+// camera from both. Repeated keys are refused at every level: FileStorage keeps both copies and
+// answers lookups with one of them, and a repeated key is a merge accident that should not pass.
+Node TreeFromFileNode(const cv::FileNode& node, int depth) {
+  Node n;
+  if (node.isInt()) {
+    n.kind = Node::Kind::kInt;
+    n.number = static_cast<int>(node);
+  } else if (node.isReal()) {
+    n.kind = Node::Kind::kReal;
+    n.number = static_cast<double>(node);
+  } else if (node.isString()) {
+    n.kind = Node::Kind::kString;
+    n.text = static_cast<std::string>(node);
+  } else if (node.isSeq() || node.isMap()) {
+    // CheckWellFormedXml caps the nesting already; this keeps the recursion bounded anyway.
+    if (depth > yaml::kMaxDepth) Fail("nesting deeper than " + std::to_string(yaml::kMaxDepth));
+    n.kind = node.isMap() ? Node::Kind::kMap : Node::Kind::kSeq;
+    std::unordered_set<std::string> seen;
+    for (const cv::FileNode& child : node) {
+      if (n.kind == Node::Kind::kMap) {
+        std::string name = child.name();
+        if (!seen.insert(name).second) Fail("duplicate key " + name);
+        n.keys.push_back(std::move(name));
+      }
+      n.items.push_back(TreeFromFileNode(child, depth + 1));
+    }
+  }
+  return n;
+}
+
+// OpenCV reports XML syntax errors as cv::Exception with err = the parser function name and
+// func = "(<line>): <message>"; turn that into the message at that line.
+[[noreturn]] void FailFromFileStorage(const cv::Exception& e) {
+  const std::string& where = e.func;
+  if (e.code == cv::Error::StsParseError && StartsWith(where, "(")) {
+    const size_t close = where.find("):");
+    if (close != std::string::npos) {
+      const std::optional<double> line = ParseNumber(std::string_view(where).substr(1, close - 1));
+      if (line && *line >= 1 && *line < 1e9) {
+        FailAt(static_cast<int>(*line), OneLine(where.substr(close + 2)));
+      }
+    }
+    Fail("parse error: " + OneLine(where));
+  }
+  Fail(std::string(kUnrecognised) + " (OpenCV: " + OneLine(e.err) + ")");
+}
+
 // OpenCV 4.6's XML reader dereferences NULL on some malformed input (found by fuzzing:
 // "<?xml p=", a header cut short), a crash that no try/catch contains. The text is therefore
 // checked to be well-formed XML of the shape FileStorage writes (declaration, comments,
@@ -328,9 +378,11 @@ void CheckWellFormedXml(std::string_view text) {
   std::vector<std::string_view> open;
   bool seen_element = false;
   size_t i = 0;
-  auto fail = [&](const std::string& why) {
-    const long long line = std::count(text.begin(), text.begin() + std::min(i, text.size()), '\n');
-    Fail("parse error at line " + std::to_string(line + 1) + ": malformed XML (" + why + ")");
+  // `at`: where the problem is, to name its line (by default the current position).
+  auto fail = [&](const std::string& why, size_t at = std::string_view::npos) {
+    at = std::min(at == std::string_view::npos ? i : at, text.size());
+    const auto line = std::count(text.begin(), text.begin() + at, '\n');
+    FailAt(static_cast<int>(line) + 1, "malformed XML (" + why + ")");
   };
   while (i < text.size()) {
     if (text[i] != '<') {
@@ -355,7 +407,7 @@ void CheckWellFormedXml(std::string_view text) {
     if (name.empty()) fail("tag without a name");
     if (closing) {
       while (i < text.size() && is_space(text[i])) ++i;
-      if (i >= text.size() || text[i] != '>') fail("unterminated closing tag");
+      if (i >= text.size() || text[i] != '>') fail("unterminated closing tag", name_start);
       if (open.empty() || open.back() != name) fail("</" + std::string(name) + "> does not match");
       open.pop_back();
       ++i;
@@ -382,6 +434,11 @@ void CheckWellFormedXml(std::string_view text) {
     seen_element = true;
     if (text[i] == '>') {
       open.push_back(name);
+      // OpenCV's XML reader recurses once per level and overflows the stack somewhere above
+      // 20000 levels (a 350 kB file); a calibration file needs three.
+      if (open.size() > static_cast<size_t>(yaml::kMaxDepth)) {
+        fail("nesting deeper than " + std::to_string(yaml::kMaxDepth) + " levels");
+      }
       ++i;
     } else {
       i += 2;  // "/>"
@@ -391,46 +448,32 @@ void CheckWellFormedXml(std::string_view text) {
   if (!seen_element) fail("no element");
 }
 
-Camera ParseFileStorage(const std::string& text, int header_lines_added,
-                        CalibrationFormat* format) {
+// OpenCV FileStorage XML: cv::FileStorage's reader, behind the checks above (fuzzing it for
+// 60 s finds nothing once they are in place).
+Camera ParseXml(const std::string& text, CalibrationFormat* format) {
   // cv::FileStorage reads a C string: a NUL byte would silently cut the text short (and, in a
   // declaration, crash its XML reader: "<?xml o=\0?>", found by fuzzing).
-  if (text.find('\0') != std::string::npos) Fail("parse error: NUL byte in a text file");
-  if (StartsWith(Trim(text), "<")) {
-    CheckWellFormedXml(text);
-  } else {
-    // Found by fuzzing: OpenCV 4.6's YAML reader never returns on some lines that begin with a
-    // run of dashes but are not the document marker "---" (e.g. "----------ml ?>"). A
-    // calibration file has no such line, so it is refused before OpenCV sees it.
-    size_t start = 0;
-    int line = 1;
-    while (start < text.size()) {
-      size_t end = text.find('\n', start);
-      if (end == std::string::npos) end = text.size();
-      const std::string_view l(text.data() + start, end - start);
-      const std::string_view t = Trim(l);
-      if (StartsWith(t, "--") && t != "---") {
-        Fail("parse error at line " + std::to_string(line - header_lines_added) +
-             ": a line starting with dashes is not YAML a calibration file holds");
-      }
-      start = end + 1;
-      ++line;
-    }
+  const size_t nul = text.find('\0');
+  if (nul != std::string::npos) {
+    FailAt(static_cast<int>(std::count(text.begin(), text.begin() + nul, '\n')) + 1,
+           "NUL byte in a text file");
   }
+  CheckWellFormedXml(text);
+  Node root;
   try {
     cv::FileStorage storage(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
     if (!storage.isOpened()) Fail(kUnrecognised);
-    return CameraFromFileStorage(storage.root(), format);
+    root = TreeFromFileNode(storage.root(), 0);
   } catch (const ContentError&) {
     throw;
   } catch (const cv::Exception& e) {
-    Fail(FileStorageErrorMessage(e, header_lines_added));
+    FailFromFileStorage(e);
   } catch (const std::exception& e) {
-    // Found by fuzzing: OpenCV 4.6's YAML parser lets std::length_error ("basic_string::
-    // _M_create") escape from the FileStorage constructor on some malformed aliases, which would
-    // reach the user as a message naming neither the file nor the problem.
-    Fail(std::string("parse error: OpenCV's YAML/XML parser gave up (") + e.what() + ")");
+    // OpenCV 4.6's YAML reader let std::length_error escape on some inputs (found by fuzzing);
+    // its XML reader shares that code, so anything it throws still becomes one line.
+    Fail(std::string("parse error: OpenCV's XML parser gave up (") + e.what() + ")");
   }
+  return CameraFromTree(root, format);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -461,11 +504,9 @@ Camera ParseKitti(const std::string& text, const std::string& camera_id) {
     if (line.empty()) continue;
     const size_t colon = line.find(':');
     const std::string_view key = colon == std::string_view::npos ? "" : Trim(line.substr(0, colon));
-    if (key.empty()) {
-      Fail("line " + std::to_string(i + 1) + ": expected 'key: values'");
-    }
+    if (key.empty()) FailAt(static_cast<int>(i) + 1, "expected 'key: values'");
     if (!entries.emplace(std::string(key), line.substr(colon + 1)).second) {
-      Fail("line " + std::to_string(i + 1) + ": duplicate key " + std::string(key));
+      FailAt(static_cast<int>(i) + 1, "duplicate key " + std::string(key));
     }
   }
   auto require = [&](const std::string& key) {
@@ -544,13 +585,15 @@ LoadedCalibration ParseText(const std::string& text, const CalibrationLoadOption
   LoadedCalibration result;
   switch (Sniff(text)) {
     case Container::kFileStorage:
-      result.camera = ParseFileStorage(text, 0, &result.format);
+      if (StartsWith(Trim(WithoutByteOrderMark(text)), "<")) {
+        result.camera = ParseXml(std::string(WithoutByteOrderMark(text)), &result.format);
+      } else {
+        result.camera = ParseYaml(text, &result.format);
+      }
       break;
     case Container::kRosYaml:
-      // ROS writes YAML without the "%YAML" directive that cv::FileStorage needs to pick its
-      // YAML parser; with the directive prepended FileStorage reads this subset (block and
-      // multi-line flow sequences, quotes, comments, CRLF). Line numbers are shifted back.
-      result.camera = ParseFileStorage("%YAML:1.0\n" + text, 1, &result.format);
+      // ROS writes no "%YAML" directive; yaml::Parse reads the file either way.
+      result.camera = ParseYaml(text, &result.format);
       break;
     case Container::kKitti:
       result.camera = ParseKitti(text, options.kitti_camera);
@@ -573,7 +616,8 @@ LoadedCalibration WithName(const std::string& name, Parse parse) {
   try {
     return parse();
   } catch (const ContentError& e) {
-    throw std::runtime_error(name + ": " + OneLine(e.what()));
+    const std::string where = e.line() > 0 ? name + ":" + std::to_string(e.line()) : name;
+    throw std::runtime_error(where + ": " + OneLine(e.what()));
   } catch (const cv::Exception& e) {
     // Anything OpenCV throws outside the parse (it should not) still becomes one line.
     throw std::runtime_error(name + ": " + OneLine(e.err));

@@ -2,14 +2,19 @@
 
 #include <unistd.h>
 
+#include <cctype>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
 
 namespace foeground {
 namespace {
@@ -41,6 +46,12 @@ class TempDir {
  private:
   fs::path path_;
 };
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  EXPECT_TRUE(in.good()) << path;
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
 
 // ---- The KITTI 2011_09_30 camera 02 (rectified), in all three formats. -----------------------
 
@@ -352,6 +363,16 @@ std::string WithD(int rows, int cols, const std::string& data) {
   return WithYamlMatrix("distortion_coefficients", "avg_reprojection_error", rows, cols, data);
 }
 
+// "<path>: ..." or, for an error at a line, "<path>:<line>: ...".
+bool NamesThePath(const std::string& what, const std::string& path) {
+  if (what.rfind(path + ": ", 0) == 0) return true;
+  if (what.rfind(path + ":", 0) != 0) return false;
+  const size_t digits = path.size() + 1;
+  size_t i = digits;
+  while (i < what.size() && std::isdigit(static_cast<unsigned char>(what[i]))) ++i;
+  return i > digits && what.compare(i, 2, ": ") == 0;
+}
+
 struct BadFile {
   std::string name;      // test case label, also the file name
   std::string content;   // the file's bytes
@@ -395,18 +416,35 @@ TEST(LoadCalibration, BadFilesGiveOneLineErrorsNamingPathAndField) {
       {"dup.yaml",
        Replace(kDistortedYaml, "image_width: 1280\n", "image_width: 1280\nimage_width: 640\n"),
        "duplicate key image_width"},
-      {"syntax.yaml", Replace(kDistortedYaml, "0., 0., 1. ]", "0., 0., 1. "), "parse error"},
-      {"syntax.xml", Replace(kDistortedXml, "</camera_matrix>", "</camera_matrx>"), "parse error"},
-      {"top_seq.yaml", "%YAML:1.0\n- 1\n- 2\n", "no key: value pairs"},
-      // Found by fuzz/calibration_opencv_fuzzer: OpenCV's parser throws std::length_error.
-      {"length_error.yaml", "%YAML:1.0\n s:3\n :", "parse error"},
+      {"syntax.yaml", Replace(kDistortedYaml, "0., 0., 1. ]", "0., 0., 1. "),
+       ":17: a line inside '[' must be indented more than its key"},
+      {"syntax.xml", Replace(kDistortedXml, "</camera_matrix>", "</camera_matrx>"),
+       ":11: malformed XML (</camera_matrx> does not match)"},
+      {"top_seq.yaml", "%YAML:1.0\n- 1\n- 2\n",
+       ":2: the top level must be key: value pairs, not a sequence"},
+      {"empty_doc.yaml", "%YAML:1.0\n---\n# nothing\n", "no key: value pairs"},
+      {"tab.yaml", Replace(kDistortedYaml, "   rows: 3", "\trows: 3"), ":12: tab character"},
+      {"no_space.yaml", Replace(kDistortedYaml, "image_width: 1280", "image_width:1280"),
+       ":5: expected a space after ':'"},
+      {"missing_colon.yaml", Replace(kDistortedYaml, "image_width: 1280", "image_width 1280"),
+       ":5: expected ':' after key"},
+      {"nested_dup.yaml", Replace(kDistortedYaml, "   cols: 3\n", "   cols: 3\n   cols: 3\n"),
+       ":14: duplicate key cols"},
+      {"nested_dup.xml", Replace(kDistortedXml, "<cols>3</cols>", "<cols>3</cols><cols>3</cols>"),
+       "duplicate key cols"},
+      {"octal.yaml", Replace(kDistortedYaml, "image_width: 1280", "image_width: 01280"),
+       ":5: '01280': a leading zero is ambiguous"},
+      {"anchor.yaml", Replace(kDistortedYaml, "fps: 25.", "fps: &f 25."), ":26: anchors"},
+      // Found by fuzz/calibration_opencv_fuzzer: OpenCV's parser throws std::length_error (now
+      // our reader's plain syntax error).
+      {"length_error.yaml", "%YAML:1.0\n s:3\n :", ":2: expected a space after ':'"},
       // Found by fuzz/calibration_opencv_fuzzer: OpenCV's XML reader dereferences NULL.
-      {"cut_header.xml", "<?xml p=", "malformed XML (unquoted attribute)"},
+      {"cut_header.xml", "<?xml p=", ":1: malformed XML (unquoted attribute)"},
       {"nul.xml", std::string("<?xml o=\0?><a/>", 15), "NUL byte"},
       {"bare_attr.xml", "<?xml o=?><a/>", "malformed XML (unquoted attribute)"},
       {"cut.xml", std::string(kDistortedXml).substr(0, 300), "malformed XML"},
       {"unquoted.xml", "<?xml version=\"1.0\"?>\n<opencv_storage a=1></opencv_storage>",
-       "parse error at line 2: malformed XML (unquoted attribute)"},
+       ":2: malformed XML (unquoted attribute)"},
       {"kitti_missing.txt", Replace(kKittiCamToCam, "P_rect_02:", "P_rect_12:"),
        "missing key P_rect_02 (file has P_rect_00, P_rect_12)"},
       {"kitti_no_size.txt", Replace(kKittiCamToCam, "S_rect_02:", "S_rect_12:"),
@@ -420,9 +458,9 @@ TEST(LoadCalibration, BadFilesGiveOneLineErrorsNamingPathAndField) {
       {"kitti_size.txt", Replace(kKittiCamToCam, "S_rect_02: 1.226000e+03", "S_rect_02: 1226.5"),
        "S_rect_02 must be two whole numbers"},
       {"kitti_dup.txt", std::string(kKittiCamToCam) + "S_rect_02: 1 1\n",
-       "duplicate key S_rect_02"},
+       ":16: duplicate key S_rect_02"},
       {"kitti_noise.txt", std::string(kKittiCamToCam) + "this line has no key\n",
-       "expected 'key: values'"},
+       ":16: expected 'key: values'"},
       {"ros_fisheye.yaml", Replace(kDistortedRos, "plumb_bob", "equidistant"),
        "distortion_model 'equidistant' is not supported"},
       {"ros_no_model.yaml", Replace(kDistortedRos, "distortion_model: plumb_bob\n", ""),
@@ -430,7 +468,9 @@ TEST(LoadCalibration, BadFilesGiveOneLineErrorsNamingPathAndField) {
       {"ros_d4.yaml", Replace(Replace(kDistortedRos, "cols: 5", "cols: 4"), ", 0.106]", "]"),
        "distortion_coefficients: plumb_bob needs 5 values, got 4"},
       {"ros_syntax.yaml", Replace(kDistortedRos, "  data: [-0.238,", "  data: [-0.238 ,,"),
-       "parse error"},
+       ":14: empty element"},
+      {"ros_block.yaml", Replace(kDistortedRos, "camera_name: narrow_stereo", "camera_name: |"),
+       ":3: block scalars (| >) are not supported"},
       {"ros_k_scalar.yaml",
        Replace(kDistortedRos, "camera_matrix:\n  rows: 3", "camera_matrix: 3\ncm:\n  rows: 3"),
        "camera_matrix must be a matrix with rows, cols and data (got an integer)"},
@@ -444,7 +484,7 @@ TEST(LoadCalibration, BadFilesGiveOneLineErrorsNamingPathAndField) {
       ADD_FAILURE() << "accepted, fx = " << c.camera.fx();
     } catch (const std::runtime_error& e) {
       const std::string what = e.what();
-      EXPECT_EQ(what.rfind(path + ": ", 0), 0u) << what;
+      EXPECT_TRUE(NamesThePath(what, path)) << what;
       EXPECT_NE(what.find(bad.expected), std::string::npos) << what;
       EXPECT_EQ(what.find('\n'), std::string::npos) << what;
     }
@@ -453,14 +493,23 @@ TEST(LoadCalibration, BadFilesGiveOneLineErrorsNamingPathAndField) {
 
 TEST(LoadCalibration, ParseErrorLineNumbersAreThoseOfTheFile) {
   TempDir dir;
-  // Line 7 of the ROS file; the in-memory %YAML line must not shift it.
+  // Line 7 of the ROS file (which has no %YAML line), and line 11 of an XML file.
   const std::string ros = Replace(kDistortedRos, "  data: [1157.25, 0.00000, 666.125,",
                                   "  data: [1157.25 0.00000, 666.125,");
+  const std::string ros_path = dir.Write("ros.yaml", ros);
   try {
-    LoadCalibration(dir.Write("ros.yaml", ros));
+    LoadCalibration(ros_path);
     FAIL() << "expected a parse error";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("parse error at line 7"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()), ros_path + ":7: expected ',' or ']'");
+  }
+  const std::string xml_path =
+      dir.Write("c.xml", Replace(kDistortedXml, "<rows>1</rows>", "<rows>1</rows"));
+  try {
+    LoadCalibration(xml_path);
+    FAIL() << "expected a parse error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(xml_path + ":13: malformed XML", 0), 0u) << e.what();
   }
 }
 
@@ -629,21 +678,100 @@ TEST(LoadCalibration, ShippedUdacityCalibrationLoads) {
 namespace foeground {
 namespace {
 
-// Found by fuzzing: OpenCV 4.6's YAML reader never returned on this input (a line of dashes
-// that is not the "---" marker). It must be refused at once, with the file name and line.
-TEST(ParseCalibration, DashLineThatHangsOpenCvIsRefused) {
-  const std::string text = "%YAML:1.0\n----------ml ?>?>\n<o---m-----------------------------9\ne";
+// Found by fuzzing: OpenCV 4.6's YAML reader never returns on these inputs. Our reader must
+// refuse them at once, naming the file and the line.
+TEST(ParseCalibration, InputsThatHangOpenCvAreRefusedFast) {
+  const std::string fuzzed_hang =
+      ReadFile(std::string(FOEGROUND_SOURCE_DIR) +
+               "/fuzz/corpus/calibration_opencv_yaml/opencv-hang-2.yaml");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"%YAML:1.0\n----------ml ?>?>\n<o---m-----------------------------9\ne",
+       "hang.yaml:2: expected ':' after key"},
+      {fuzzed_hang, "hang.yaml:47: control character 0x08"},
+      {"%YAML:1.0\n s:3\n<!--\n\n", "hang.yaml:2: expected a space after ':'"},
+      {"%YAML:1.0\na: 1\n...\n-x\n", "hang.yaml:4: text after the end of the document ('...')"},
+  };
+  for (const auto& [text, message] : cases) {
+    SCOPED_TRACE(text);
+    const auto start = std::chrono::steady_clock::now();
+    try {
+      ParseCalibration(text, "hang.yaml");
+      ADD_FAILURE() << "accepted";
+    } catch (const std::runtime_error& e) {
+      EXPECT_EQ(std::string(e.what()), message);
+    }
+    EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(1));
+  }
+  // The document marker itself stays valid: this file parses and lacks keys.
   try {
-    ParseCalibration(text, "hang.yaml");
+    ParseCalibration("%YAML:1.0\n---\nimage_width: 640\n", "ok.yaml");
     FAIL() << "accepted";
   } catch (const std::runtime_error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("hang.yaml"), std::string::npos) << what;
-    EXPECT_NE(what.find("line 2"), std::string::npos) << what;
+    EXPECT_EQ(std::string(e.what()), "ok.yaml: missing key image_height");
   }
-  // The document marker itself stays valid.
-  EXPECT_THROW(ParseCalibration("%YAML:1.0\n---\nimage_width: 640\n", "ok.yaml"),
-               std::runtime_error);  // (missing keys, but parsed: not the dash error)
+}
+
+// OpenCV's XML reader recurses per element and overflows the stack on deep nesting (a 350 kB
+// file of 50000 levels crashes it); the well-formedness check caps the depth before it.
+TEST(ParseCalibration, DeeplyNestedXmlIsRefusedBeforeOpenCv) {
+  std::string xml = "<?xml version=\"1.0\"?>\n<opencv_storage>\n";
+  for (int i = 0; i < 50000; ++i) xml += "<a>";
+  for (int i = 0; i < 50000; ++i) xml += "</a>";
+  xml += "\n</opencv_storage>\n";
+  try {
+    ParseCalibration(xml, "deep.xml");
+    FAIL() << "accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "deep.xml:3: malformed XML (nesting deeper than 32 levels)");
+  }
+}
+
+// The camera cv::FileStorage reads from a valid file, as foeground read it before it had its
+// own YAML reader (ROS files get the %YAML line FileStorage needs).
+Camera CameraByOpenCv(std::string text) {
+  if (text.rfind("%YAML", 0) != 0 && text.rfind("<", 0) != 0) text = "%YAML:1.0\n" + text;
+  cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  Camera c;
+  c.width = static_cast<int>(fs["image_width"]);
+  c.height = static_cast<int>(fs["image_height"]);
+  std::vector<double> k;
+  fs["camera_matrix"]["data"] >> k;
+  EXPECT_EQ(k.size(), 9u);
+  for (int i = 0; i < 9 && i < static_cast<int>(k.size()); ++i) c.K(i / 3, i % 3) = k[i];
+  fs["distortion_coefficients"]["data"] >> c.distortion;
+  if (!fs["camera_height"].empty()) c.camera_height_m = static_cast<double>(fs["camera_height"]);
+  if (!fs["fps"].empty()) c.fps = static_cast<double>(fs["fps"]);
+  return c;
+}
+
+// Every valid file the project has (fixtures, the shipped calibration, the fuzz seeds) gives
+// bit-identical cameras through our reader and through cv::FileStorage.
+TEST(LoadCalibration, ReadsEveryValidFileExactlyAsOpenCvDoes) {
+  const std::string root = FOEGROUND_SOURCE_DIR;
+  std::vector<std::pair<std::string, std::string>> files = {
+      {"kKittiOpenCvYaml", kKittiOpenCvYaml}, {"kKittiRos", kKittiRos},
+      {"kDistortedYaml", kDistortedYaml},     {"kDistortedXml", kDistortedXml},
+      {"kDistortedRos", kDistortedRos},
+  };
+  for (const char* path :
+       {"/data/udacity-highway/calib.yaml", "/fuzz/corpus/calibration_opencv_yaml/kitti.yaml",
+        "/fuzz/corpus/calibration_opencv_yaml/sample.yaml",
+        "/fuzz/corpus/calibration_opencv_yaml/udacity.yaml",
+        "/fuzz/corpus/calibration_opencv_xml/sample.xml", "/fuzz/corpus/calibration_ros/kitti.yaml",
+        "/fuzz/corpus/calibration_ros/ost.yaml"}) {
+    files.emplace_back(path, ReadFile(root + path));
+  }
+  for (const auto& [name, text] : files) {
+    SCOPED_TRACE(name);
+    const Camera ours = ParseCalibration(text, name).camera;
+    const Camera theirs = CameraByOpenCv(text);
+    EXPECT_EQ(ours.width, theirs.width);
+    EXPECT_EQ(ours.height, theirs.height);
+    EXPECT_EQ(ours.K, theirs.K);  // bit-identical, not merely close
+    EXPECT_EQ(ours.distortion, theirs.distortion);
+    EXPECT_EQ(ours.camera_height_m, theirs.camera_height_m);
+    EXPECT_EQ(ours.fps, theirs.fps);
+  }
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
-// libFuzzer target: OpenCV FileStorage calibration files (YAML and XML) through
-// ParseCalibration. Inputs that do not start like an XML file get the "%YAML:1.0" directive,
-// so every input reaches cv::FileStorage rather than being refused by the format sniffer.
+// libFuzzer target: OpenCV FileStorage XML calibration files through ParseCalibration. Inputs
+// that do not start with '<' get an XML declaration, so every input takes the XML path (the
+// well-formedness check, then cv::FileStorage) rather than being refused by the sniffer.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -9,9 +9,8 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::string text(reinterpret_cast<const char*>(data), size);
-  if (text.rfind("<", 0) != 0 && text.rfind("%YAML", 0) != 0) text = "%YAML:1.0\n" + text;
+  if (text.rfind("<", 0) != 0) text = "<?xml version=\"1.0\"?>\n" + text;
   foeground::fuzz::CheckParseCalibration(text, [](foeground::CalibrationFormat f) {
-    // Without "dt" in camera_matrix the YAML reads as the ROS dialect; both are FileStorage.
     return f == foeground::CalibrationFormat::kOpenCv ||
            f == foeground::CalibrationFormat::kRosCameraInfo;
   });
