@@ -16,6 +16,8 @@ endfunction()
 foeground_fuzz_library(foeground_fuzz_calibration ${FOEGROUND_SRC}/io/calibration.cc
                        ${FOEGROUND_SRC}/io/yaml_reader.cc ${FOEGROUND_SRC}/core/camera.cc)
 target_link_libraries(foeground_fuzz_calibration PUBLIC opencv_core opencv_calib3d Eigen3::Eigen)
+foeground_fuzz_library(foeground_fuzz_tracks ${FOEGROUND_SRC}/io/tracks_csv.cc)
+target_link_libraries(foeground_fuzz_tracks PUBLIC opencv_core Eigen3::Eigen)
 
 add_custom_target(fuzzers)
 # foeground_fuzzer(NAME LIBRARY): the executable fuzz_NAME from NAME_fuzzer.cc; its seeds are in
@@ -29,3 +31,4 @@ endfunction()
 foreach(parser opencv_yaml opencv_xml kitti ros)
   foeground_fuzzer(calibration_${parser} foeground_fuzz_calibration)
 endforeach()
+foeground_fuzzer(tracks_csv foeground_fuzz_tracks)

@@ -15,7 +15,7 @@ if ! command -v "$cxx" > /dev/null; then
   echo "scripts/fuzz.sh: $cxx not found (scripts/install-deps.sh installs clang)" >&2
   exit 1
 fi
-targets="${FUZZ_TARGETS:-fuzz_calibration_opencv_yaml fuzz_calibration_opencv_xml fuzz_calibration_kitti fuzz_calibration_ros}"
+targets="${FUZZ_TARGETS:-fuzz_calibration_opencv_yaml fuzz_calibration_opencv_xml fuzz_calibration_kitti fuzz_calibration_ros fuzz_tracks_csv}"
 
 cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER="$cxx" \
   -DFOEGROUND_BUILD_FUZZERS=ON -DFOEGROUND_BUILD_TESTS=OFF -DFOEGROUND_BUILD_BENCH=OFF > /dev/null

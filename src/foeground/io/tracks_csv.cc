@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <string_view>
 #include <system_error>
@@ -46,11 +47,7 @@ bool ParseWhole(std::string_view s, T* value) {
   return ec == std::errc() && ptr == end;
 }
 
-}  // namespace
-
-std::vector<TrackFrame> ReadTracksCsv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open");
+std::vector<TrackFrame> ReadTracks(std::istream& in, const std::string& path) {
   std::vector<TrackFrame> frames;
   // Track ids of the current frame (rows are sorted, so duplicates can only be within it).
   std::unordered_set<std::int64_t> ids;
@@ -102,6 +99,19 @@ std::vector<TrackFrame> ReadTracksCsv(const std::string& path) {
   if (in.bad()) throw std::runtime_error(path + ": read error");
   if (line_no == 0) throw std::runtime_error(path + ": empty file (expected a header)");
   return frames;
+}
+
+}  // namespace
+
+std::vector<TrackFrame> ReadTracksCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open");
+  return ReadTracks(in, path);
+}
+
+std::vector<TrackFrame> ParseTracksCsv(const std::string& text, const std::string& name) {
+  std::istringstream in(text);
+  return ReadTracks(in, name);
 }
 
 void WriteTrackLabelsCsv(const std::string& path, const std::vector<FrameResult>& results) {

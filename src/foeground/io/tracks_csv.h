@@ -20,6 +20,10 @@ namespace foeground {
 // "<path>: ..." when the file cannot be read.
 std::vector<TrackFrame> ReadTracksCsv(const std::string& path);
 
+// ReadTracksCsv on text already in memory, with `name` in place of the path in messages. For
+// callers that hold the text (the fuzzer): the same parser, no temporary file.
+std::vector<TrackFrame> ParseTracksCsv(const std::string& text, const std::string& name);
+
 // Writes the labels of classified frames as CSV `frame,track_id,label,p_moving`: one row per
 // vector of each result (a point whose track also has a point at frame - 1), label static,
 // moving or outlier, p_moving in [0, 1]. Written under a temporary name in the same folder and

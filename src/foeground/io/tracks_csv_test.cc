@@ -116,6 +116,28 @@ TEST_F(TracksCsvTest, RejectsUnsortedFramesWithTheLineNumber) {
       << error;
 }
 
+// The in-memory entry point (for the fuzzer) is the file reader minus the file.
+TEST_F(TracksCsvTest, ParseTracksCsvMatchesReadTracksCsv) {
+  const std::string text = std::string(kHeader) + "0,7,10.5,20.25\n0,3,1e2,-4\n2,7,11,21\n";
+  const auto from_file = ReadTracksCsv(Write(text));
+  const auto from_text = ParseTracksCsv(text, "memory");
+  ASSERT_EQ(from_text.size(), from_file.size());
+  for (size_t i = 0; i < from_file.size(); ++i) {
+    EXPECT_EQ(from_text[i].frame, from_file[i].frame);
+    ASSERT_EQ(from_text[i].points.size(), from_file[i].points.size());
+    for (size_t j = 0; j < from_file[i].points.size(); ++j) {
+      EXPECT_EQ(from_text[i].points[j].track_id, from_file[i].points[j].track_id);
+      EXPECT_EQ(from_text[i].points[j].p, from_file[i].points[j].p);
+    }
+  }
+  try {
+    ParseTracksCsv(std::string(kHeader) + "0,1,x,1\n", "memory");
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "memory:2: x: not a number: 'x'");
+  }
+}
+
 TEST_F(TracksCsvTest, SameTrackIdInDifferentFramesIsFine) {
   const auto frames = ReadTracksCsv(Write(std::string(kHeader) + "0,1,1,1\n1,1,2,2\n"));
   ASSERT_EQ(frames.size(), 2u);
