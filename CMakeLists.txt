@@ -67,7 +67,7 @@ install(TARGETS foeground EXPORT foegroundTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS foeground_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY src/foeground DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
-  FILES_MATCHING PATTERN "*.h" PATTERN "test_scene.h" EXCLUDE)
+  FILES_MATCHING PATTERN "*.h" PATTERN "test_scene.h" EXCLUDE PATTERN "file_size_limit.h" EXCLUDE)
 install(EXPORT foegroundTargets NAMESPACE foeground::
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/foeground)
 configure_package_config_file(cmake/foegroundConfig.cmake.in

@@ -14,9 +14,11 @@ function(foeground_fuzz_library name)
 endfunction()
 
 foeground_fuzz_library(foeground_fuzz_calibration ${FOEGROUND_SRC}/io/calibration.cc
-                       ${FOEGROUND_SRC}/io/yaml_reader.cc ${FOEGROUND_SRC}/core/camera.cc)
+                       ${FOEGROUND_SRC}/io/yaml_reader.cc ${FOEGROUND_SRC}/io/atomic_file.cc
+                       ${FOEGROUND_SRC}/core/camera.cc)
 target_link_libraries(foeground_fuzz_calibration PUBLIC opencv_core opencv_calib3d Eigen3::Eigen)
-foeground_fuzz_library(foeground_fuzz_tracks ${FOEGROUND_SRC}/io/tracks_csv.cc)
+foeground_fuzz_library(foeground_fuzz_tracks ${FOEGROUND_SRC}/io/tracks_csv.cc
+                       ${FOEGROUND_SRC}/io/atomic_file.cc)
 target_link_libraries(foeground_fuzz_tracks PUBLIC opencv_core Eigen3::Eigen)
 
 add_custom_target(fuzzers)

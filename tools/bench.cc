@@ -9,7 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "foeground/bench/bench.h"
-#include "foeground/synth/atomic_file.h"
+#include "foeground/io/atomic_file.h"
 #include "tools/commands.h"
 
 namespace foeground::tools {
@@ -71,7 +71,7 @@ void Bench(BenchArgs& args) {
   if (after.load1) std::cout << "load average after: " << *after.load1 << "\n";
   report["machine"]["load_average_after"] =
       after.load1 ? nlohmann::json(*after.load1) : nlohmann::json(nullptr);
-  if (!args.json.empty()) synth::WriteFileAtomic(args.json, report.dump(2) + "\n");
+  if (!args.json.empty()) WriteFileAtomic(args.json, report.dump(2) + "\n");
 }
 
 }  // namespace

@@ -10,9 +10,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "foeground/eval/compare.h"
+#include "foeground/io/atomic_file.h"
 #include "foeground/io/calibration.h"
 #include "foeground/io/frame_source.h"
-#include "foeground/synth/atomic_file.h"
 #include "tools/commands.h"
 #include "tools/progress.h"
 
@@ -75,7 +75,7 @@ void Compare(const CompareArgs& args) {
   }
   std::cout << eval::FormatCompareReport(report);
   if (!args.json.empty()) {
-    synth::WriteFileAtomic(args.json, eval::CompareReportToJson(report).dump(2) + "\n");
+    WriteFileAtomic(args.json, eval::CompareReportToJson(report).dump(2) + "\n");
   }
 }
 

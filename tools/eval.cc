@@ -7,7 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include "foeground/eval/evaluate.h"
-#include "foeground/synth/atomic_file.h"
+#include "foeground/io/atomic_file.h"
 #include "tools/commands.h"
 
 namespace foeground::tools {
@@ -31,7 +31,7 @@ void RegisterEval(CLI::App& app) {
     if (!report.success) throw std::runtime_error(report.error);
     std::cout << eval::FormatReport(report);
     if (!json_path->empty()) {
-      synth::WriteFileAtomic(*json_path, eval::ReportToJson(report).dump(2) + "\n");
+      WriteFileAtomic(*json_path, eval::ReportToJson(report).dump(2) + "\n");
     }
   });
 }

@@ -1,9 +1,6 @@
 #include "foeground/io/calibration.h"
 
-#include <unistd.h>
-
 #include <algorithm>
-#include <atomic>
 #include <cctype>
 #include <cerrno>
 #include <charconv>
@@ -22,6 +19,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "foeground/io/atomic_file.h"
 #include "foeground/io/yaml_reader.h"
 
 namespace foeground {
@@ -674,33 +672,7 @@ void SaveOpenCvCalibration(const std::string& path, const Camera& camera,
     throw std::runtime_error(path + ": cannot encode calibration (" + OneLine(e.err) + ")");
   }
 
-  // Same folder as the target so rename() is atomic (no cross-filesystem copy). The pid and a
-  // counter keep concurrent writers from sharing a temporary.
-  static std::atomic<unsigned> counter{0};
-  const fs::path target(path);
-  const fs::path temp =
-      target.parent_path() / ("." + target.filename().string() + "." + std::to_string(getpid()) +
-                              "." + std::to_string(counter++) + ".tmp");
-  {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    if (!out) {
-      throw std::runtime_error(path + ": cannot write (" + std::strerror(errno) + ")");
-    }
-    out << text;
-    out.close();
-    if (!out) {
-      std::error_code ignored;
-      fs::remove(temp, ignored);
-      throw std::runtime_error(path + ": write failed (" + std::strerror(errno) + ")");
-    }
-  }
-  std::error_code ec;
-  fs::rename(temp, target, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(temp, ignored);
-    throw std::runtime_error(path + ": cannot write (" + ec.message() + ")");
-  }
+  WriteFileAtomic(path, text);
 }
 
 }  // namespace foeground

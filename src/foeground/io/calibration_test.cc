@@ -16,6 +16,8 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
+#include "foeground/io/file_size_limit.h"
+
 namespace foeground {
 namespace {
 
@@ -635,6 +637,25 @@ TEST(SaveOpenCvCalibration, ReplacesExistingFileAndReportsUnwritableTarget) {
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()).rfind(unwritable + ": cannot write", 0), 0u) << e.what();
   }
+}
+
+// A write that fails part-way (a file-size limit here; a full disk fails the same write(2))
+// names the file and the reason and leaves the previous calibration as it was.
+TEST(SaveOpenCvCalibration, FailedWriteKeepsTheExistingFile) {
+  TempDir dir;
+  const std::string path = dir.Write("calib.yaml", "old contents");
+  {
+    test_limits::FileSizeLimit limit(100);  // a calibration file is about 600 bytes
+    if (!limit.ok()) GTEST_SKIP() << "cannot lower RLIMIT_FSIZE";
+    try {
+      SaveOpenCvCalibration(path, SampleCamera());
+      FAIL() << "no error";
+    } catch (const std::runtime_error& e) {
+      EXPECT_EQ(std::string(e.what()), path + ": write failed (File too large)");
+    }
+  }
+  EXPECT_EQ(ReadFile(path), "old contents");
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 1);
 }
 
 TEST(SaveOpenCvCalibration, RefusesInvalidCamera) {

@@ -1,13 +1,18 @@
 #include "foeground/io/run_writer.h"
 
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <stdexcept>
+#include <vector>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "foeground/io/atomic_file.h"
 
 namespace foeground {
 namespace fs = std::filesystem;
@@ -31,6 +36,22 @@ void RenameInto(const std::string& from, const std::string& to) {
   fs::rename(from, to, ec);
   if (ec)
     throw std::runtime_error(to + ": cannot move the finished file into place: " + ec.message());
+}
+
+// Why a stream failed. A stream keeps no error code, but the write(2) that failed set errno just
+// before; only the errors a write can have are trusted, anything else is a guess.
+std::string StreamError() {
+  const int e = errno;
+  if (e == ENOSPC || e == EFBIG || e == EDQUOT || e == EIO || e == EROFS) return std::strerror(e);
+  return "disk full?";
+}
+
+// PNG encoded in memory and written with WriteFileAtomic: cv::imwrite would report a full disk
+// only as `false` (and print libpng's own line on stderr).
+void WritePngAtomic(const std::string& path, const cv::Mat& image) {
+  std::vector<unsigned char> png;
+  if (!cv::imencode(".png", image, png)) throw std::runtime_error(path + ": cannot encode PNG");
+  WriteFileAtomic(path, png);
 }
 
 }  // namespace
@@ -179,14 +200,11 @@ void RunWriter::Write(const cv::Mat& frame, const FrameResult& r) {
     row += '\n';
     vectors_ << row;
   }
-  if (!frames_ || !vectors_) throw std::runtime_error(dir_ + ": write failed (disk full?)");
+  CheckStreams();
   if (options_.write_masks) {
     char name[32];
-    std::snprintf(name, sizeof(name), "%06d", r.frame_index);
-    const std::string tmp = Path(std::string("masks/") + name + ".tmp.png");
-    const cv::Mat mask = r.mask.empty() ? cv::Mat::zeros(size_, CV_8UC1) : r.mask;
-    if (!cv::imwrite(tmp, mask)) throw std::runtime_error(tmp + ": cannot write mask");
-    RenameInto(tmp, Path(std::string("masks/") + name + ".png"));
+    std::snprintf(name, sizeof(name), "masks/%06d.png", r.frame_index);
+    WritePngAtomic(Path(name), r.mask.empty() ? cv::Mat::zeros(size_, CV_8UC1) : r.mask);
   }
   if (options_.write_video || options_.write_overlay_png) {
     if (frame.channels() == 1) {
@@ -195,23 +213,52 @@ void RunWriter::Write(const cv::Mat& frame, const FrameResult& r) {
       frame.copyTo(canvas_);
     }
     DrawOverlay(r, &canvas_);
-    if (options_.write_video) video_.write(canvas_);
+    if (options_.write_video) {
+      video_.write(canvas_);
+      ++video_frames_;
+    }
     if (options_.write_overlay_png) {
       char name[40];
-      std::snprintf(name, sizeof(name), "overlay/%06d", r.frame_index);
-      const std::string tmp = Path(std::string(name) + ".tmp.png");
-      if (!cv::imwrite(tmp, canvas_)) throw std::runtime_error(tmp + ": cannot write overlay");
-      RenameInto(tmp, Path(std::string(name) + ".png"));
+      std::snprintf(name, sizeof(name), "overlay/%06d.png", r.frame_index);
+      WritePngAtomic(Path(name), canvas_);
     }
+  }
+}
+
+void RunWriter::CheckStreams() const {
+  if (!frames_)
+    throw std::runtime_error(Path("frames.jsonl") + ": write failed (" + StreamError() + ")");
+  if (!vectors_)
+    throw std::runtime_error(Path("vectors.csv") + ": write failed (" + StreamError() + ")");
+}
+
+// cv::VideoWriter reports no write error: on a full disk it leaves a file cut short, without
+// the index FFmpeg writes last, and would be renamed as a finished overlay.mp4. So the video is
+// opened again and must hold every frame written.
+void RunWriter::CheckVideo() const {
+  if (video_frames_ == 0) return;  // interrupted before the first frame: nothing to lose
+  cv::VideoCapture check(Path(kVideoTmp), cv::CAP_FFMPEG);
+  const double frames = check.isOpened() ? check.get(cv::CAP_PROP_FRAME_COUNT) : 0.0;
+  if (frames != video_frames_) {
+    throw std::runtime_error(Path("overlay.mp4") + ": write failed (the encoder wrote " +
+                             (check.isOpened()
+                                  ? std::to_string(static_cast<long long>(frames)) + " of " +
+                                        std::to_string(video_frames_) + " frames"
+                                  : std::string("an unreadable file")) +
+                             "; disk full?)");
   }
 }
 
 void RunWriter::Finish() {
   if (finished_) return;
+  // Nothing is renamed until every file is known complete: one failure leaves no result file.
   frames_.close();
   vectors_.close();
-  if (frames_.fail() || vectors_.fail()) throw std::runtime_error(dir_ + ": write failed");
-  if (options_.write_video) video_.release();
+  CheckStreams();
+  if (options_.write_video) {
+    video_.release();
+    CheckVideo();
+  }
   RenameInto(Path(kFramesTmp), Path("frames.jsonl"));
   RenameInto(Path(kVectorsTmp), Path("vectors.csv"));
   if (options_.write_video) RenameInto(Path(kVideoTmp), Path("overlay.mp4"));

@@ -38,6 +38,9 @@ void DrawOverlay(const FrameResult& result, cv::Mat* image);
 // Writes a run's outputs into a directory. Every file is written under a temporary name and
 // renamed when complete: frames.jsonl, vectors.csv and overlay.mp4 at Finish(), each mask as
 // soon as it is written. A run that dies leaves no file that looks like a finished result.
+// A write error (disk full) throws std::runtime_error "<dir>/<file>: write failed (<reason>)"
+// from Write() or Finish(); the temporaries are removed when the writer is destroyed, and the
+// masks already written stay.
 class RunWriter {
  public:
   // Creates out_dir (and out_dir/masks) if needed. Throws std::runtime_error naming the path when
@@ -49,17 +52,22 @@ class RunWriter {
 
   // frame: the input frame (BGR or gray) the result belongs to.
   void Write(const cv::Mat& frame, const FrameResult& result);
-  // Flushes and renames everything into place. Throws std::runtime_error on a write failure.
+  // Flushes, checks and renames everything into place; nothing is renamed unless all of it was
+  // written (the video is read back: cv::VideoWriter does not report write errors). Throws
+  // std::runtime_error on a write failure.
   void Finish();
 
  private:
   std::string Path(const std::string& name) const;
+  void CheckStreams() const;
+  void CheckVideo() const;
 
   std::string dir_;
   cv::Size size_;
   RunWriterOptions options_;
   std::ofstream frames_, vectors_;
   cv::VideoWriter video_;
+  int video_frames_ = 0;  // frames given to video_
   cv::Mat canvas_;
   bool finished_ = false;
 };

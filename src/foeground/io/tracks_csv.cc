@@ -4,13 +4,13 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
-#include <system_error>
 #include <unordered_set>
+
+#include "foeground/io/atomic_file.h"
 
 namespace foeground {
 namespace {
@@ -115,37 +115,18 @@ std::vector<TrackFrame> ParseTracksCsv(const std::string& text, const std::strin
 }
 
 void WriteTrackLabelsCsv(const std::string& path, const std::vector<FrameResult>& results) {
-  namespace fs = std::filesystem;
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    if (!out) throw std::runtime_error(path + ": cannot write (" + tmp + ")");
-    out << kLabelsHeader << '\n';
-    char buf[96];
-    for (const FrameResult& r : results) {
-      for (size_t i = 0; i < r.vectors.size(); ++i) {
-        // Clamped so that the documented range holds even for a rounding error upstream.
-        const double p = std::clamp(r.p_moving[i], 0.0, 1.0);
-        std::snprintf(buf, sizeof(buf), "%d,%lld,%s,%.6f\n", r.frame_index,
-                      static_cast<long long>(r.vectors[i].track_id), LabelName(r.labels[i]), p);
-        out << buf;
-      }
-    }
-    out.flush();
-    if (!out) {
-      out.close();
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw std::runtime_error(path + ": write failed (disk full?)");
+  std::string text = std::string(kLabelsHeader) + "\n";
+  char buf[96];
+  for (const FrameResult& r : results) {
+    for (size_t i = 0; i < r.vectors.size(); ++i) {
+      // Clamped so that the documented range holds even for a rounding error upstream.
+      const double p = std::clamp(r.p_moving[i], 0.0, 1.0);
+      std::snprintf(buf, sizeof(buf), "%d,%lld,%s,%.6f\n", r.frame_index,
+                    static_cast<long long>(r.vectors[i].track_id), LabelName(r.labels[i]), p);
+      text += buf;
     }
   }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    const std::string why = ec.message();
-    fs::remove(tmp, ec);
-    throw std::runtime_error(path + ": cannot rename " + tmp + " into place: " + why);
-  }
+  WriteFileAtomic(path, text);
 }
 
 }  // namespace foeground

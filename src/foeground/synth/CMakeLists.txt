@@ -1,4 +1,4 @@
-target_sources(foeground PRIVATE atomic_file.cc render.cc scene.cc synth.cc truth.cc)
+target_sources(foeground PRIVATE render.cc scene.cc synth.cc truth.cc)
 foeground_test(synth_scene_test scene_test.cc)
 foeground_test(synth_render_test render_test.cc)
 foeground_test(synth_truth_test truth_test.cc)

@@ -8,7 +8,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "foeground/synth/atomic_file.h"
+#include "foeground/io/atomic_file.h"
 
 namespace foeground::synth {
 namespace {
