@@ -26,6 +26,8 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "foeground/io/file_size_limit.h"
+
 namespace {
 namespace fs = std::filesystem;
 
@@ -440,6 +442,63 @@ TEST_F(CliFailureTest, UnwritableOutputDirectoryExitsOne) {
       Run("run " + (dir_ / "seq").string() + " --out " + (dir_ / "file").string());
   EXPECT_EQ(file.exit_code, 2);
   ExpectOneErrorLine(file, (dir_ / "file").string() + ": exists and is not a directory");
+}
+
+// ---- A full disk. -----------------------------------------------------------------------------
+
+// Making a full filesystem needs root (a tmpfs or loop mount), which CI must not rely on. A
+// file-size limit fails the same write(2) calls with EFBIG instead of ENOSPC (file_size_limit.h),
+// and the child process inherits it: the run must stop with exit 1 and one line naming the file,
+// rename no result into place, leave no temporary, and keep only complete masks.
+TEST_F(CliFailureTest, WriteFailureDuringTheRunExitsOneAndLeavesNoResult) {
+  WriteFrames(dir_ / "seq", 12, kSmall);
+  struct Case {
+    std::string args;
+    rlim_t limit;
+    std::string message;  // after "foeground: <out>/"
+    cv::Size size;
+  };
+  const std::vector<Case> cases = {
+      // 3 frames of the sample: vectors.csv ~110 kB passes, the video (~350 kB) does not; the
+      // encoder reports nothing, the read-back check catches it.
+      {kSample + "/test_video.mp4 --calib " + kSample + "/calib.yaml --max-frames 3", 192 << 10,
+       "overlay.mp4: write failed (the encoder wrote ", cv::Size(1280, 720)},
+      // Without video, vectors.csv is the largest output.
+      {(dir_ / "seq").string() + " --no-video", 32 << 10,
+       "vectors.csv: write failed (File too large)", kSmall},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.args);
+    fs::remove_all(out_);
+    CommandResult r;
+    {
+      foeground::test_limits::FileSizeLimit limit(c.limit);
+      if (!limit.ok()) GTEST_SKIP() << "cannot lower RLIMIT_FSIZE";
+      r = Run("run " + c.args + " --out " + out_.string());
+    }
+    EXPECT_EQ(r.exit_code, 1) << r.stderr_text;
+    EXPECT_EQ(LastLine(r.stderr_text).rfind("foeground: " + (out_ / c.message).string(), 0), 0u)
+        << r.stderr_text;
+    std::istringstream lines(r.stderr_text);  // warnings (no --calib, ...) and the error only
+    for (std::string l; std::getline(lines, l);) EXPECT_EQ(l.rfind("foeground: ", 0), 0u) << l;
+    for (const char* result : {"frames.jsonl", "vectors.csv", "overlay.mp4"}) {
+      EXPECT_FALSE(fs::exists(out_ / result)) << result;
+    }
+    std::set<std::string> masks;
+    for (const auto& e : fs::recursive_directory_iterator(out_)) {
+      EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+      if (e.path().parent_path().filename() == "masks") masks.insert(e.path().filename());
+    }
+    EXPECT_FALSE(masks.empty());
+    int i = 0;
+    for (const std::string& name : masks) {  // 000000.png ... in order, each complete
+      char expected_name[32];
+      std::snprintf(expected_name, sizeof(expected_name), "%06d.png", i++);
+      EXPECT_EQ(name, expected_name);
+      EXPECT_EQ(cv::imread((out_ / "masks" / name).string(), cv::IMREAD_UNCHANGED).size(), c.size)
+          << name;
+    }
+  }
 }
 
 // ---- Calibration files: the library tests every message; here, the exit code and one line. ----
