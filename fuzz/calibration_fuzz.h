@@ -17,12 +17,19 @@
 
 namespace foeground::fuzz {
 
-// "fuzz: ..." or "fuzz:<line>: ...", on one line.
+// "fuzz: ..." or "fuzz:<line>: ..." (line >= 1, no leading zero), on one line.
 inline bool IsOneLineMessageNamingTheInput(const std::string& what) {
   if (what.find('\n') != std::string::npos || what.rfind("fuzz:", 0) != 0) return false;
   size_t i = 5;
   while (i < what.size() && std::isdigit(static_cast<unsigned char>(what[i]))) ++i;
-  return i + 1 < what.size() && what[i] == ':' && what[i + 1] == ' ' && (i == 5 || what[5] != '0');
+  if (i == 5) return what.compare(5, 1, " ") == 0;
+  return what[5] != '0' && what.compare(i, 2, ": ") == 0;
+}
+
+// The two YAML dialects (OpenCV, ROS) differ only in camera_matrix's "dt", so any FileStorage
+// YAML or XML input may come back as either.
+inline bool IsFileStorageFormat(CalibrationFormat f) {
+  return f == CalibrationFormat::kOpenCv || f == CalibrationFormat::kRosCameraInfo;
 }
 
 inline void CheckParseCalibration(const std::string& text, bool (*format_ok)(CalibrationFormat)) {

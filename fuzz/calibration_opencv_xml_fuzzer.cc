@@ -10,9 +10,6 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::string text(reinterpret_cast<const char*>(data), size);
   if (text.rfind("<", 0) != 0) text = "<?xml version=\"1.0\"?>\n" + text;
-  foeground::fuzz::CheckParseCalibration(text, [](foeground::CalibrationFormat f) {
-    return f == foeground::CalibrationFormat::kOpenCv ||
-           f == foeground::CalibrationFormat::kRosCameraInfo;
-  });
+  foeground::fuzz::CheckParseCalibration(text, foeground::fuzz::IsFileStorageFormat);
   return 0;
 }

@@ -10,11 +10,7 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::string text(reinterpret_cast<const char*>(data), size);
   if (text.rfind("%YAML", 0) != 0) text = "%YAML:1.0\n" + text;
-  foeground::fuzz::CheckParseCalibration(text, [](foeground::CalibrationFormat f) {
-    // Without "dt" in camera_matrix the YAML reads as the ROS dialect; both are this reader.
-    return f == foeground::CalibrationFormat::kOpenCv ||
-           f == foeground::CalibrationFormat::kRosCameraInfo;
-  });
+  foeground::fuzz::CheckParseCalibration(text, foeground::fuzz::IsFileStorageFormat);
   foeground::fuzz::CheckYamlReader(text);
   return 0;
 }

@@ -14,10 +14,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   for (const char* other : {"P_rect_", "S_rect_", "calib_time", "%YAML", "<"}) {
     if (text.find(other) != std::string::npos) return -1;
   }
-  foeground::fuzz::CheckParseCalibration(text, [](foeground::CalibrationFormat f) {
-    return f == foeground::CalibrationFormat::kRosCameraInfo ||
-           f == foeground::CalibrationFormat::kOpenCv;
-  });
+  foeground::fuzz::CheckParseCalibration(text, foeground::fuzz::IsFileStorageFormat);
   foeground::fuzz::CheckYamlReader(text);
   return 0;
 }
