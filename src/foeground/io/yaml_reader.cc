@@ -309,39 +309,49 @@ class Parser {
     return std::string(key);
   }
 
+  // A node of `kind` starting here.
+  Node Start(Kind kind) const {
+    Node n;
+    n.kind = kind;
+    n.line = line_;
+    return n;
+  }
+
+  // At the start of the line after an entry of a block collection indented by `indent`: true
+  // when the collection ends here (the end, a marker, a line indented less). A line indented
+  // more belongs to nothing: an error.
+  bool BlockEnds(int indent, const char* entries) const {
+    if (AtEnd() || AtMarker("---") || AtMarker("...") || Column() < indent) return true;
+    if (Column() > indent) {
+      Fail(std::string("unexpected indentation (deeper than the ") + entries + " above)");
+    }
+    return false;
+  }
+
   Node ParseBlockMap(int depth) {
     CheckDepth(depth);
     const int indent = Column();
-    Node map;
-    map.kind = Kind::kMap;
-    map.line = line_;
+    Node map = Start(Kind::kMap);
     std::unordered_set<std::string> seen;
-    for (;;) {
+    do {
       std::string key = ParseBlockKey();
       if (!seen.insert(key).second) Fail("duplicate key " + key);
       Node value = ParseValue(indent, depth, Context::kMapValue);
       map.keys.push_back(std::move(key));
       map.items.push_back(std::move(value));
-      if (AtEnd() || AtMarker("---") || AtMarker("...") || Column() < indent) break;
-      if (Column() > indent) Fail("unexpected indentation (deeper than the keys above)");
-    }
+    } while (!BlockEnds(indent, "keys"));
     return map;
   }
 
   Node ParseBlockSeq(int depth) {
     CheckDepth(depth);
     const int indent = Column();
-    Node seq;
-    seq.kind = Kind::kSeq;
-    seq.line = line_;
-    for (;;) {
+    Node seq = Start(Kind::kSeq);
+    do {
       ++pos_;  // the '-'
       seq.items.push_back(ParseValue(indent, depth, Context::kSeqItem));
-      if (AtEnd() || AtMarker("---") || AtMarker("...") || Column() < indent) break;
-      if (Column() > indent) Fail("unexpected indentation (deeper than the '-' above)");
-      // Same indent but no '-': the next key of the mapping this sequence is a value of.
-      if (!AtSeqItem()) break;
-    }
+      // A key at the same indent is the next key of the mapping this sequence belongs to.
+    } while (!BlockEnds(indent, "'-'") && AtSeqItem());
     return seq;
   }
 
@@ -418,9 +428,7 @@ class Parser {
 
   Node ParseQuoted() {
     const char quote = Peek();
-    Node n;
-    n.kind = Kind::kString;
-    n.line = line_;
+    Node n = Start(Kind::kString);
     ++pos_;
     for (;;) {
       if (AtEnd() || AtNewline()) Fail("unterminated string (quoted strings end on their line)");
@@ -491,9 +499,7 @@ class Parser {
     const char open = Peek();
     const char close = open == '[' ? ']' : '}';
     const int open_line = line_;
-    Node n;
-    n.kind = open == '[' ? Kind::kSeq : Kind::kMap;
-    n.line = line_;
+    Node n = Start(open == '[' ? Kind::kSeq : Kind::kMap);
     ++pos_;
     std::unordered_set<std::string_view> seen;
     bool need_comma = false;
@@ -601,9 +607,7 @@ class Parser {
 
   // Types a plain word (see the header). "!!str" keeps it a string whatever it looks like.
   Node Plain(std::string_view token, const std::string& tag) const {
-    Node n;
-    n.line = line_;
-    n.kind = Kind::kString;
+    Node n = Start(Kind::kString);
     n.text = std::string(token);
     if (tag == "str") return n;
     const bool negative = token[0] == '-';

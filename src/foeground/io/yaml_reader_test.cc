@@ -42,36 +42,31 @@ std::vector<double> Numbers(const Node& seq) {
   return out;
 }
 
-// As OpenCV's calibration sample writes it.
-constexpr char kOpenCvFile[] = R"(%YAML:1.0
----
-calibration_time: "Sat 01 Jan 2022 10:00:00 AM UTC"
-image_width: 1280
-# flags: +zero_tangent_dist
-camera_matrix: !!opencv-matrix
-   rows: 3
-   cols: 3
-   dt: d
-   data: [ 1.1572500000000000e+03, 0., 6.6612500000000000e+02, 0.,
-       1.1525000000000000e+03, 3.8975000000000000e+02, 0., 0., 1. ]
-image_points: !!opencv-matrix
-   rows: 1
-   cols: 2
-   dt: "2f"
-   data: [ 1.5e+01, 2.5e+01, 3.5e+01, 4.5e+01 ]
-fps: 25.
-)";
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(std::string(FOEGROUND_SOURCE_DIR) + "/" + path, std::ios::binary);
+  EXPECT_TRUE(in.good()) << path;
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
 
+// The file OpenCV's calibration sample writes (a fuzz seed), and parts of the sample's other
+// output: comments, an image_points matrix with a quoted element type.
 TEST(YamlReader, ReadsAnOpenCvCalibrationFile) {
-  const Node root = ParseOk(kOpenCvFile);
+  const Node root = ParseOk(ReadFile("fuzz/corpus/calibration_opencv_yaml/sample.yaml") +
+                            "# flags: +zero_tangent_dist\n"
+                            "image_points: !!opencv-matrix\n"
+                            "   rows: 1\n   cols: 2\n   dt: \"2f\"\n"
+                            "   data: [ 1.5e+01, 2.5e+01, 3.5e+01, 4.5e+01 ]\n");
   ASSERT_EQ(root.kind, Kind::kMap);
-  EXPECT_EQ(root.keys, (std::vector<std::string>{"calibration_time", "image_width", "camera_matrix",
-                                                 "image_points", "fps"}));
+  EXPECT_EQ(root.keys,
+            (std::vector<std::string>{
+                "calibration_time", "nr_of_frames", "image_width", "image_height", "board_width",
+                "board_height", "square_size", "flags", "camera_matrix", "distortion_coefficients",
+                "avg_reprojection_error", "camera_height", "fps", "image_points"}));
   EXPECT_EQ(Get(root, "calibration_time").kind, Kind::kString);
   EXPECT_EQ(Get(root, "calibration_time").text, "Sat 01 Jan 2022 10:00:00 AM UTC");
   EXPECT_EQ(Get(root, "image_width").kind, Kind::kInt);
   EXPECT_EQ(Get(root, "image_width").number, 1280);
-  EXPECT_EQ(Get(root, "image_width").line, 4);
+  EXPECT_EQ(Get(root, "image_width").line, 5);
   const Node& k = Get(root, "camera_matrix");
   EXPECT_EQ(k.kind, Kind::kMap);
   EXPECT_EQ(k.tag, "opencv-matrix");
@@ -308,9 +303,7 @@ TEST(YamlReader, FormerOpenCvHangsFailFast) {
       // A third, from reading OpenCV's stream loop: a '-' line after the first document.
       {"%YAML:1.0\na: 1\n...\n-x\n", 4, "text after the end of the document"},
   };
-  std::ifstream corpus(std::string(FOEGROUND_SOURCE_DIR) +
-                       "/fuzz/corpus/calibration_opencv_yaml/opencv-hang-2.yaml");
-  EXPECT_EQ(cases[1].text, std::string(std::istreambuf_iterator<char>(corpus), {}));
+  EXPECT_EQ(cases[1].text, ReadFile("fuzz/corpus/calibration_opencv_yaml/opencv-hang-2.yaml"));
   for (const Malformed& c : cases) {
     SCOPED_TRACE(c.text);
     const auto start = std::chrono::steady_clock::now();
