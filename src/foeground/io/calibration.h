@@ -35,7 +35,9 @@ struct LoadedCalibration {
 //
 // Throws std::invalid_argument when `options` is invalid, and std::runtime_error with a one-line
 // what() that starts with "<path>: " for everything wrong with the file (missing, unreadable,
-// unrecognised, missing or mistyped key, impossible value).
+// unrecognised, missing or mistyped key, impossible value), or with "<path>:<line>: " for a
+// syntax error at that line. YAML (OpenCV's and ROS's) is read by yaml::Parse
+// (io/yaml_reader.h), XML by cv::FileStorage after a well-formedness check.
 LoadedCalibration LoadCalibration(const std::string& path,
                                   const CalibrationLoadOptions& options = {});
 
