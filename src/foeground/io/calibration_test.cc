@@ -778,8 +778,10 @@ TEST(LoadCalibration, ReadsEveryValidFileExactlyAsOpenCvDoes) {
        {"/data/udacity-highway/calib.yaml", "/fuzz/corpus/calibration_opencv_yaml/kitti.yaml",
         "/fuzz/corpus/calibration_opencv_yaml/sample.yaml",
         "/fuzz/corpus/calibration_opencv_yaml/udacity.yaml",
-        "/fuzz/corpus/calibration_opencv_xml/sample.xml", "/fuzz/corpus/calibration_ros/kitti.yaml",
-        "/fuzz/corpus/calibration_ros/ost.yaml"}) {
+        "/fuzz/corpus/calibration_opencv_xml/sample.xml",
+        "/fuzz/corpus/calibration_opencv_xml/udacity.xml",
+        "/fuzz/corpus/calibration_ros/kitti.yaml", "/fuzz/corpus/calibration_ros/ost.yaml",
+        "/fuzz/corpus/calibration_ros/crlf-block.yaml"}) {
     files.emplace_back(path, ReadFile(root + path));
   }
   for (const auto& [name, text] : files) {

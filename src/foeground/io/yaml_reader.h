@@ -36,6 +36,8 @@ namespace foeground::yaml {
 // strings, as in OpenCV). A key with nothing after it is kNull.
 //
 // Parsing is a single pass over the text (linear time), and recursion is bounded by kMaxDepth.
+// Lines and columns are ints: meant for files of kilobytes (ParseCalibration refuses more than
+// 4 MiB), not gigabytes.
 
 // Collections nested deeper than this are refused; a calibration file needs three levels.
 constexpr int kMaxDepth = 32;
