@@ -116,7 +116,7 @@ struct GeometricClassifierOptions {
   int dense_min_tracks = 2;
   // Region growing from moving tracks: neighbouring pixels join when their dense flow differs
   // by less than this (dense-resolution pixels), up to this far from the track (full-res px).
-  double dense_grow_flow_tolerance_px = 0.15;
+  double dense_grow_flow_tolerance_px = 0.3;
   double dense_grow_radius_px = 60.0;
   // Grown pixels must themselves have at least this much per-pixel evidence (sigmas, >= 0).
   double dense_grow_min_z = 1.5;
