@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <stdexcept>
 
 #include <opencv2/features2d.hpp>
@@ -83,31 +84,50 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
     for (size_t i = 0; i < points_.size(); ++i) forward_[i] = points_[i] + velocities_[i];
     cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid_, points_, forward_, status_fw_, err_fw_,
                              window, options_.lk_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
-    // Backward pass starts from the forward result; its own estimate of where the point was.
-    backward_ = points_;
-    cv::calcOpticalFlowPyrLK(pyramid_, prev_pyramid_, forward_, backward_, status_bw_, err_bw_,
-                             window, options_.lk_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
-    const float max_fb2 =
-        static_cast<float>(options_.max_forward_backward_px * options_.max_forward_backward_px);
+    // Every check but forward-backward depends on the forward pass alone: run the backward
+    // pass only on the tracks that pass them. LK treats every point on its own, so the
+    // backward result of a track is the same whichever others are tracked with it.
     const float b = static_cast<float>(options_.border_px);
     const float max_err = static_cast<float>(options_.max_patch_error);
-    size_t kept = 0;
+    candidates_.clear();
+    backward_from_.clear();
+    backward_.clear();
     for (size_t i = 0; i < points_.size(); ++i) {
       const cv::Point2f& q = forward_[i];
-      if (!status_fw_[i] || !status_bw_[i]) continue;
+      if (!status_fw_[i]) continue;
       if (!(err_fw_[i] <= max_err)) continue;
-      const cv::Point2f fb = backward_[i] - points_[i];
-      if (!(fb.dot(fb) <= max_fb2)) continue;  // also rejects NaN
       if (!(q.x >= b && q.y >= b && q.x < size_.width - b && q.y < size_.height - b)) continue;
       if (!ignore_mask_.empty() &&
           ignore_mask_.at<unsigned char>(cvRound(q.y), cvRound(q.x)) != 0) {
         continue;
       }
+      candidates_.push_back(static_cast<int>(i));
+      backward_from_.push_back(q);
+      // The backward pass starts where the point was: its own estimate of where that is.
+      backward_.push_back(points_[i]);
+    }
+    if (!candidates_.empty()) {
+      // No error output: OpenCV then skips the patch-error pass, which only the forward
+      // direction needs.
+      cv::calcOpticalFlowPyrLK(pyramid_, prev_pyramid_, backward_from_, backward_, status_bw_,
+                               cv::noArray(), window, options_.lk_levels, criteria,
+                               cv::OPTFLOW_USE_INITIAL_FLOW);
+    }
+    const float max_fb2 =
+        static_cast<float>(options_.max_forward_backward_px * options_.max_forward_backward_px);
+    size_t kept = 0;
+    for (size_t k = 0; k < candidates_.size(); ++k) {
+      const size_t i = static_cast<size_t>(candidates_[k]);
+      if (!status_bw_[k]) continue;
+      const cv::Point2f fb = backward_[k] - points_[i];
+      if (!(fb.dot(fb) <= max_fb2)) continue;  // also rejects NaN
+      const cv::Point2f& q = forward_[i];
       FlowVector v;
       v.track_id = ids_[i];
       v.p0 = {points_[i].x, points_[i].y};
       v.p1 = {q.x, q.y};
       vectors_.push_back(v);
+      // kept <= i: compacting in place never overwrites a track still to be read.
       velocities_[kept] = q - points_[i];
       points_[kept] = q;
       ids_[kept] = ids_[i];
@@ -130,14 +150,14 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
   const int cell_w = (size_.width + cols - 1) / cols;
   const int cell_h = (size_.height + rows - 1) / rows;
 
-  std::vector<int> count(cols * rows, 0);
+  cell_count_.assign(static_cast<size_t>(cols) * rows, 0);
   for (const cv::Point2f& p : points_) {
     const int cx = std::clamp(static_cast<int>(p.x) / cell_w, 0, cols - 1);
     const int cy = std::clamp(static_cast<int>(p.y) / cell_h, 0, rows - 1);
-    ++count[cy * cols + cx];
+    ++cell_count_[cy * cols + cx];
   }
   bool any = false;
-  for (int c : count) any = any || c < min_live;
+  for (int c : cell_count_) any = any || c < min_live;
   if (!any) return;
 
   // Occupancy: where a new feature may go (not near a live track, not ignored, not at the border).
@@ -151,55 +171,147 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
   const int radius = static_cast<int>(std::ceil(options_.min_distance_px));
   for (const cv::Point2f& p : points_) cv::circle(occupancy_, p, radius, 0, -1);
 
-  std::vector<cv::Point2f> corners;
-  std::vector<cv::KeyPoint> keypoints;
-  cv::Mat eig;
+  const bool shi_tomasi = options_.detector == FeatureTrackerOptions::Detector::kShiTomasi;
   for (int cy = 0; cy < rows; ++cy) {
     for (int cx = 0; cx < cols; ++cx) {
-      const int have = count[cy * cols + cx];
+      const int have = cell_count_[cy * cols + cx];
       if (have >= min_live) continue;
       const cv::Rect cell = cv::Rect(cx * cell_w, cy * cell_h, cell_w, cell_h) &
                             cv::Rect(0, 0, size_.width, size_.height);
       if (cell.width < 3 || cell.height < 3) continue;
-      const cv::Mat roi = gray(cell);
       const cv::Mat mask = occupancy_(cell);
       const int want = share - have;
-      corners.clear();
-      if (options_.detector == FeatureTrackerOptions::Detector::kShiTomasi) {
-        cv::goodFeaturesToTrack(roi, corners, want, options_.quality_level,
-                                options_.min_distance_px, mask, options_.block_size);
-        if (!corners.empty() && options_.min_eigenvalue > 0.0) {
-          // goodFeaturesToTrack's threshold is relative to the best corner of the cell: in a
-          // uniform cell the "best" corner is noise. Enforce an absolute floor.
-          cv::cornerMinEigenVal(roi, eig, options_.block_size, 3);
-          corners.erase(std::remove_if(corners.begin(), corners.end(),
-                                       [&](const cv::Point2f& p) {
-                                         return eig.at<float>(cvRound(p.y), cvRound(p.x)) <
-                                                options_.min_eigenvalue;
-                                       }),
-                        corners.end());
+      corners_.clear();
+      if (shi_tomasi) {
+        // The cell's own minimum-eigenvalue image, computed once and used both for the
+        // selection (what goodFeaturesToTrack computed inside) and for the absolute floor (a
+        // second cornerMinEigenVal before). Per cell, not once per frame: at a cell edge the
+        // box filter reflects the gradient products at the cell, so a whole-frame image
+        // differs within block_size / 2 of the edges and would pick other corners there.
+        cv::cornerMinEigenVal(gray(cell), eig_, options_.block_size, 3);
+        const cv::Mat& eig = eig_;
+        SelectGoodFeatures(eig, mask, want, options_.quality_level, options_.min_distance_px,
+                           &select_scratch_, &corners_);
+        if (options_.min_eigenvalue > 0.0) {
+          // The quality threshold is relative to the best corner of the cell: in a uniform
+          // cell the "best" corner is noise. Enforce an absolute floor (after the selection,
+          // as goodFeaturesToTrack + a floor did: a weak pick still blocks its neighbours).
+          corners_.erase(std::remove_if(corners_.begin(), corners_.end(),
+                                        [&](const cv::Point2f& p) {
+                                          return eig.at<float>(static_cast<int>(p.y),
+                                                               static_cast<int>(p.x)) <
+                                                 options_.min_eigenvalue;
+                                        }),
+                         corners_.end());
         }
       } else {
-        keypoints.clear();
-        cv::FAST(roi, keypoints, options_.fast_threshold, true);
+        keypoints_.clear();
+        cv::FAST(gray(cell), keypoints_, options_.fast_threshold, true);
         std::sort(
-            keypoints.begin(), keypoints.end(),
+            keypoints_.begin(), keypoints_.end(),
             [](const cv::KeyPoint& a, const cv::KeyPoint& c) { return a.response > c.response; });
-        for (const cv::KeyPoint& k : keypoints) {
-          if (static_cast<int>(corners.size()) >= want) break;
+        for (const cv::KeyPoint& k : keypoints_) {
+          if (static_cast<int>(corners_.size()) >= want) break;
           const cv::Point ip(cvRound(k.pt.x), cvRound(k.pt.y));
           if (ip.x < 0 || ip.y < 0 || ip.x >= mask.cols || ip.y >= mask.rows) continue;
           if (!mask.at<unsigned char>(ip)) continue;
-          corners.push_back(k.pt);
+          corners_.push_back(k.pt);
           cv::circle(mask, ip, radius, 0, -1);  // keep min_distance among FAST picks
         }
       }
-      for (const cv::Point2f& c : corners) {
+      for (const cv::Point2f& c : corners_) {
         points_.emplace_back(c.x + cell.x, c.y + cell.y);
         ids_.push_back(next_id_++);
         velocities_.emplace_back(0.0f, 0.0f);
       }
     }
+  }
+}
+
+void SelectGoodFeatures(const cv::Mat& eig, const cv::Mat& mask, int max_corners,
+                        double quality_level, double min_distance, GoodFeaturesScratch* scratch,
+                        std::vector<cv::Point2f>* corners) {
+  CV_Assert(eig.type() == CV_32FC1 &&
+            (mask.empty() || (mask.type() == CV_8UC1 && mask.size() == eig.size())));
+  double max_value = 0.0;
+  cv::minMaxLoc(eig, nullptr, &max_value, nullptr, nullptr, mask);
+  // cv::threshold(THRESH_TOZERO) compares in float: values not above it count as 0.
+  const float threshold = static_cast<float>(max_value * quality_level);
+  std::vector<CornerCandidate>* candidates = &scratch->candidates;
+  std::vector<unsigned char>* flags_row = &scratch->flags;
+  std::vector<unsigned char>* ones_row = &scratch->ones;
+  candidates->clear();
+  if (threshold >= 0.0f) {
+    // v == dilate(thresholded)(x, y) means no thresholded neighbour is larger; for v above a
+    // non-negative threshold that is "no raw neighbour is larger" (a neighbour at or below the
+    // threshold counts as 0 <= v). Evaluated without branches so that the compiler vectorises
+    // the row, then the (few) flagged pixels are collected.
+    flags_row->resize(eig.cols);
+    unsigned char* flag = flags_row->data();
+    ones_row->assign(eig.cols, 1);
+    for (int y = 1; y < eig.rows - 1; ++y) {
+      const float* above = eig.ptr<float>(y - 1);
+      const float* row = eig.ptr<float>(y);
+      const float* below = eig.ptr<float>(y + 1);
+      const unsigned char* m = mask.empty() ? ones_row->data() : mask.ptr<unsigned char>(y);
+      for (int x = 1; x < eig.cols - 1; ++x) {
+        const float v = row[x];
+        flag[x] = static_cast<unsigned char>(
+            (v > threshold) & (m[x] != 0) & (above[x - 1] <= v) & (above[x] <= v) &
+            (above[x + 1] <= v) & (row[x - 1] <= v) & (row[x + 1] <= v) & (below[x - 1] <= v) &
+            (below[x] <= v) & (below[x + 1] <= v));
+      }
+      for (int x = 1; x < eig.cols - 1; ++x) {
+        if (flag[x]) candidates->push_back({row[x], y * eig.cols + x});
+      }
+    }
+  } else {
+    // A negative threshold (every masked value <= 0: rounding in a flat cell): OpenCV's
+    // definition literally.
+    auto thresholded = [threshold](float v) { return v > threshold ? v : 0.0f; };
+    for (int y = 1; y < eig.rows - 1; ++y) {
+      const unsigned char* m = mask.empty() ? nullptr : mask.ptr<unsigned char>(y);
+      for (int x = 1; x < eig.cols - 1; ++x) {
+        const float v = thresholded(eig.at<float>(y, x));
+        if (v == 0.0f || (m && !m[x])) continue;
+        bool is_max = true;
+        for (int dy = -1; dy <= 1 && is_max; ++dy) {
+          for (int dx = -1; dx <= 1 && is_max; ++dx) {
+            is_max = thresholded(eig.at<float>(y + dy, x + dx)) <= v;
+          }
+        }
+        if (is_max) candidates->push_back({v, y * eig.cols + x});
+      }
+    }
+  }
+  std::sort(candidates->begin(), candidates->end(),
+            [](const CornerCandidate& a, const CornerCandidate& c) {
+              return a.value > c.value || (a.value == c.value && a.index > c.index);
+            });
+  const size_t first = corners->size();
+  // OpenCV looks for a too-close pick only in the 3x3 cells of cvRound(min_distance) around a
+  // candidate; the same test against every pick so far, restricted to those cells, needs no
+  // grid (a cell holds a handful of picks).
+  const bool spaced = min_distance >= 1.0;
+  const int grid_cell = spaced ? cvRound(min_distance) : 1;
+  const float min_d2 = static_cast<float>(min_distance * min_distance);
+  for (const CornerCandidate& c : *candidates) {
+    const int x = c.index % eig.cols, y = c.index / eig.cols;
+    bool good = true;
+    if (spaced) {
+      const int gx = x / grid_cell, gy = y / grid_cell;
+      for (size_t k = first; k < corners->size() && good; ++k) {
+        const cv::Point2f& q = (*corners)[k];
+        const int qx = static_cast<int>(q.x), qy = static_cast<int>(q.y);
+        if (std::abs(qx / grid_cell - gx) > 1 || std::abs(qy / grid_cell - gy) > 1) continue;
+        const float dx = static_cast<float>(x) - q.x;
+        const float dy = static_cast<float>(y) - q.y;
+        good = !(dx * dx + dy * dy < min_d2);
+      }
+    }
+    if (!good) continue;
+    corners->emplace_back(static_cast<float>(x), static_cast<float>(y));
+    if (max_corners > 0 && static_cast<int>(corners->size() - first) == max_corners) break;
   }
 }
 

@@ -53,6 +53,30 @@ struct FeatureTrackerOptions {
   void Check() const;
 };
 
+// A local maximum of a corner-response image: its value and its raster index (y * cols + x).
+struct CornerCandidate {
+  float value;
+  int index;
+};
+
+// Buffers SelectGoodFeatures reuses from call to call.
+struct GoodFeaturesScratch {
+  std::vector<CornerCandidate> candidates;
+  std::vector<unsigned char> flags, ones;
+};
+
+// cv::goodFeaturesToTrack's corner selection (OpenCV 4.6, imgproc/src/featureselect.cpp) on a
+// minimum-eigenvalue image computed beforehand (cv::cornerMinEigenVal), so that one image can
+// serve many cells. Step for step as OpenCV, so that the same eigenvalues give the same corners
+// in the same order: threshold at quality_level x the largest masked value, 3x3 non-maximum
+// suppression, the outermost rows and columns skipped, sort by value with ties broken
+// later-position-first, min_distance enforced within the 3x3 cells of cvRound(min_distance)
+// around a candidate (only when min_distance >= 1), at most max_corners (0 = all). Appends
+// the corners (pixel coordinates of `eig`) to *corners.
+void SelectGoodFeatures(const cv::Mat& eig, const cv::Mat& mask, int max_corners,
+                        double quality_level, double min_distance, GoodFeaturesScratch* scratch,
+                        std::vector<cv::Point2f>* corners);
+
 // Where the last Track() call spent its time, milliseconds (steady clock).
 struct FeatureTrackerTimings {
   // Image pyramid of the new frame (cv::buildOpticalFlowPyramid).
@@ -95,10 +119,18 @@ class FeatureTracker {
   std::int64_t next_id_ = 0;
   std::vector<FlowVector> vectors_;
   // Scratch buffers reused across frames.
-  std::vector<cv::Point2f> forward_, backward_;
+  std::vector<cv::Point2f> forward_, backward_from_, backward_;
   std::vector<unsigned char> status_fw_, status_bw_;
-  std::vector<float> err_fw_, err_bw_;
+  std::vector<float> err_fw_;
+  std::vector<int> candidates_;  // tracks passing the forward checks
   cv::Mat occupancy_;
+  // Detection scratch: a cell's minimum-eigenvalue image, per-cell track counts, corner
+  // candidates and picks.
+  cv::Mat eig_;
+  std::vector<int> cell_count_;
+  GoodFeaturesScratch select_scratch_;
+  std::vector<cv::Point2f> corners_;
+  std::vector<cv::KeyPoint> keypoints_;
   FeatureTrackerTimings timings_;
 };
 

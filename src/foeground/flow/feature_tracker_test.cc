@@ -105,6 +105,54 @@ TEST(FeatureTracker, ForwardBackwardRejectsUntrackable) {
   EXPECT_LT(v.size(), 30u);
 }
 
+// The selection on a precomputed eigenvalue image is goodFeaturesToTrack's, corner for corner
+// and in the same order: on textures with ties (flat patches, clipped noise), with and without
+// masks, with minimum distances below 1, fractional and integer, and with corner limits.
+TEST(SelectGoodFeatures, EqualsGoodFeaturesToTrack) {
+  GoodFeaturesScratch scratch;
+  int compared = 0;
+  for (unsigned seed : {11u, 12u, 13u}) {
+    cv::Mat image = Texture(173, 131, seed);
+    // Flat and saturated patches: many equal eigenvalues (zeros and exact ties).
+    image(cv::Rect(10, 10, 40, 30)).setTo(0);
+    image(cv::Rect(100, 60, 30, 50)).setTo(255);
+    cv::Mat checker(20, 20, CV_8U);
+    for (int y = 0; y < 20; ++y) {
+      for (int x = 0; x < 20; ++x) checker.at<unsigned char>(y, x) = ((x / 4 + y / 4) % 2) * 200;
+    }
+    checker.copyTo(image(cv::Rect(60, 90, 20, 20)));
+    cv::Mat mask(image.size(), CV_8U, cv::Scalar(255));
+    cv::RNG rng(seed);
+    for (int i = 0; i < 15; ++i) {
+      cv::circle(mask, cv::Point(rng.uniform(0, image.cols), rng.uniform(0, image.rows)),
+                 rng.uniform(3, 15), 0, -1);
+    }
+    for (int block : {3, 5}) {
+      cv::Mat eig;
+      cv::cornerMinEigenVal(image, eig, block, 3);
+      for (const cv::Mat& m : {cv::Mat(), mask}) {
+        for (double quality : {0.01, 0.2}) {
+          for (double distance : {0.0, 0.5, 1.0, 4.4, 6.6, 10.0}) {
+            for (int max_corners : {0, 7, 60, 5000}) {
+              std::vector<cv::Point2f> expected, got;
+              cv::goodFeaturesToTrack(image, expected, max_corners, quality, distance, m, block);
+              SelectGoodFeatures(eig, m, max_corners, quality, distance, &scratch, &got);
+              ASSERT_EQ(got.size(), expected.size())
+                  << "seed " << seed << " block " << block << " quality " << quality << " distance "
+                  << distance << " max " << max_corners;
+              for (size_t i = 0; i < got.size(); ++i) {
+                ASSERT_EQ(got[i], expected[i]) << i;
+              }
+              compared += static_cast<int>(got.size());
+            }
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(compared, 10000);
+}
+
 TEST(FeatureTracker, SizeChangeRestarts) {
   FeatureTracker tracker{FeatureTrackerOptions()};
   tracker.Track(Texture(640, 360, 6));
