@@ -4,6 +4,8 @@
 #   ego_motion_bench.cc     essential matrix + refinement vs n
 #   classifier_bench.cc     one frame of geometric / paper classification on synthetic vectors
 #   dense_masks_bench.cc    the geometric mode's dense masks (DIS) at three resolutions
+#   rotation_estimator_bench.cc  pure-rotation RANSAC (stationary test) vs n
+#   feature_tracker_bench.cc     one Track() call (pyramid, LK, detection) on the shipped clip
 find_package(benchmark REQUIRED)
 file(GLOB FOEGROUND_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc)
 add_executable(foeground_bench ${FOEGROUND_BENCH_SOURCES})
