@@ -183,6 +183,52 @@ TEST_F(CliRunTest, ExistingResultsNeedOverwrite) {
   EXPECT_FALSE(fs::exists(out_ / "overlay.mp4"));
 }
 
+std::string ReadBytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Every file of one run directory (relative path -> bytes).
+std::map<std::string, std::string> ReadTree(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file()) files[fs::relative(e.path(), dir).string()] = ReadBytes(e.path());
+  }
+  return files;
+}
+
+// Pipelining (decode, process and write on three threads, the default) and the number of
+// OpenCV threads change when the work is done, never what is written: byte-identical outputs,
+// overlay video included, in both modes.
+TEST(CliPipeline, OutputsAreByteIdenticalWithAndWithoutPipelining) {
+  const fs::path base =
+      fs::temp_directory_path() / ("foeground_cli_pipeline_" + std::to_string(getpid()));
+  fs::remove_all(base);
+  for (const std::string mode : {"geometric", "paper"}) {
+    SCOPED_TRACE(mode);
+    const std::string common = "run " + kSample + "/test_video.mp4 --calib " + kSample +
+                               "/calib.yaml --max-frames 10 --mode " + mode + " --out ";
+    const fs::path serial = base / (mode + "_serial"), piped = base / (mode + "_piped"),
+                   one = base / (mode + "_one_thread");
+    ASSERT_EQ(RunCli(common + serial.string() + " --no-pipeline").exit_code, 0);
+    ASSERT_EQ(RunCli(common + piped.string()).exit_code, 0);
+    ASSERT_EQ(RunCli(common + one.string() + " --threads 1").exit_code, 0);
+    const std::map<std::string, std::string> a = ReadTree(serial);
+    EXPECT_EQ(a.size(), 10u + 3u);  // 10 masks, frames.jsonl, vectors.csv, overlay.mp4
+    for (const fs::path& other : {piped, one}) {
+      const std::map<std::string, std::string> b = ReadTree(other);
+      ASSERT_EQ(a.size(), b.size()) << other;
+      for (const auto& [name, bytes] : a) {
+        ASSERT_TRUE(b.count(name)) << name;
+        EXPECT_TRUE(bytes == b.at(name)) << other / name << " differs";
+      }
+    }
+  }
+  fs::remove_all(base);
+}
+
 TEST(CliErrors, UsageErrorsExitTwo) {
   EXPECT_EQ(RunCli("run").exit_code, 2);
   EXPECT_EQ(RunCli("frobnicate").exit_code, 2);

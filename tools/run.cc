@@ -12,6 +12,7 @@
 #include <optional>
 #include <string>
 
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "foeground/detect/pipeline.h"
@@ -70,7 +71,14 @@ struct RunArgs {
   bool no_dense = false;
   std::string ignore_mask;
   int max_frames = 0;
+  int threads = 0;
+  bool no_pipeline = false;
 };
+
+// Frames decoded ahead of the processing and results queued for the writer. Two each keep both
+// threads busy through the jitter of single frames (a slow keyframe, a slow PNG) while holding
+// at most a handful of frames in memory (about 6 MB each at 1920x1080).
+constexpr int kPipelineQueueFrames = 2;
 
 // Refuses to mix a new run with an old one: an output directory that already holds results needs
 // --overwrite, which removes exactly the files a run writes (nothing else in the directory).
@@ -106,6 +114,7 @@ void Run(const RunArgs& args) {
     if (!(*args.speed_kmh >= 0.0)) throw UsageError("--speed-kmh must be >= 0");
     options.geometric.known_speed_kmh = args.speed_kmh;
   }
+  if (args.threads > 0) cv::setNumThreads(args.threads);
   PrepareOutputDirectory(args.out, args.overwrite);
   std::unique_ptr<FrameSource> source = FrameSource::Open(args.input);
   cv::Mat frame;
@@ -167,6 +176,13 @@ void Run(const RunArgs& args) {
   wopt.write_overlay_png = args.overlay_png;
   wopt.video_fps = fps.value_or(25.0);
   wopt.mode = DetectionModeName(options.mode);
+  // Pipelined (the default): decoding, processing and writing overlap on three threads, the
+  // processing (this thread) in between two bounded queues. The outputs are the same bytes
+  // either way: every stage sees the same frames in the same order.
+  if (!args.no_pipeline) {
+    wopt.queue_frames = kPipelineQueueFrames;
+    source = std::make_unique<PrefetchingFrameSource>(std::move(source), kPipelineQueueFrames);
+  }
   RunWriter writer(args.out, size, wopt);
 
   SigintGuard sigint;
@@ -196,7 +212,7 @@ void Run(const RunArgs& args) {
                 " cannot be processed: " + e.what();
       break;
     }
-    writer.Write(frame, result);
+    writer.Write(frame, std::move(result));
     ++processed;
     progress.Update(processed);
     if (args.max_frames > 0 && processed >= args.max_frames) break;
@@ -248,6 +264,12 @@ void RegisterRun(CLI::App& app) {
                   "8-bit image of the frame size; non-zero pixels are never tracked (e.g. hood)");
   cmd->add_option("--max-frames", args->max_frames, "Stop after this many frames (0 = all)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--threads", args->threads,
+                  "OpenCV worker threads for the processing (0 = OpenCV's default: all cores)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--no-pipeline", args->no_pipeline,
+                "Decode, process and write one after the other on one thread (same outputs)");
   cmd->callback([args]() { Run(*args); });
 }
 

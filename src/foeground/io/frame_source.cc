@@ -3,10 +3,15 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <stdexcept>
+#include <thread>
 
 #include <opencv2/imgcodecs.hpp>
+
+#include "foeground/core/stopwatch.h"
+#include "foeground/io/bounded_queue.h"
 
 namespace foeground {
 namespace fs = std::filesystem;
@@ -151,6 +156,86 @@ std::unique_ptr<FrameSource> FrameSource::Open(const std::string& input) {
     return std::make_unique<ImageListSource>(std::vector<std::string>{input}, input);
   }
   return std::make_unique<VideoSource>(input);
+}
+
+// One decoded frame, or the end of the input (with the wrapped source's error, or an exception
+// its Read threw).
+struct PrefetchedFrame {
+  cv::Mat frame;
+  bool end = false;
+  int next_index = 0;  // the wrapped source's next_index() after the read
+  double decode_ms = 0.0;
+  std::string error;
+  std::exception_ptr exception;
+};
+
+struct PrefetchingFrameSource::Impl {
+  Impl(std::unique_ptr<FrameSource> s, int capacity)
+      : source(std::move(s)), queue(static_cast<size_t>(capacity)) {}
+
+  void Decode() {
+    for (;;) {
+      PrefetchedFrame item;
+      try {
+        Stopwatch watch;
+        item.end = !source->Read(&item.frame);
+        item.decode_ms = watch.LapMs();
+        if (item.end) item.error = source->error();
+      } catch (...) {
+        item.end = true;
+        item.exception = std::current_exception();
+      }
+      item.next_index = source->next_index();
+      const bool end = item.end;
+      if (!queue.Push(std::move(item)) || end) return;
+    }
+  }
+
+  std::unique_ptr<FrameSource> source;
+  BoundedQueue<PrefetchedFrame> queue;
+  std::thread thread;
+  bool ended = false;
+};
+
+PrefetchingFrameSource::PrefetchingFrameSource(std::unique_ptr<FrameSource> source, int capacity) {
+  if (!source) throw std::invalid_argument("PrefetchingFrameSource needs a source");
+  if (capacity < 1) throw std::invalid_argument("PrefetchingFrameSource capacity must be >= 1");
+  description_ = source->description();
+  next_index_ = source->next_index();
+  error_ = source->error();
+  fps_ = source->fps();
+  frame_count_ = source->frame_count();
+  impl_ = std::make_unique<Impl>(std::move(source), capacity);
+  impl_->thread = std::thread([impl = impl_.get()] { impl->Decode(); });
+}
+
+PrefetchingFrameSource::~PrefetchingFrameSource() {
+  // Wakes a decoder blocked on a full queue; one decoding a frame finishes it first.
+  impl_->queue.Cancel();
+  if (impl_->thread.joinable()) impl_->thread.join();
+}
+
+bool PrefetchingFrameSource::Read(cv::Mat* frame) {
+  if (impl_->ended) return false;
+  PrefetchedFrame item;
+  if (!impl_->queue.Pop(&item)) {
+    impl_->ended = true;
+    return false;
+  }
+  next_index_ = item.next_index;
+  last_decode_ms_ = item.decode_ms;
+  if (item.end) {
+    impl_->ended = true;
+    error_ = item.error;
+    if (item.exception) std::rethrow_exception(item.exception);
+    return false;
+  }
+  *frame = std::move(item.frame);
+  return true;
+}
+
+std::string PrefetchingFrameSource::FrameName(int index) const {
+  return impl_->source->FrameName(index);
 }
 
 }  // namespace foeground

@@ -43,6 +43,36 @@ class FrameSource {
   std::string description_;
 };
 
+// Decodes ahead on a thread of its own: wraps `source` and keeps up to `capacity` decoded
+// frames waiting (bounded: a decoder that runs ahead of the processing blocks instead of
+// buffering the input). To the caller it is the wrapped source: the same frames in the same
+// order, next_index(), error() and the frame count as if read directly, an error reported at
+// the frame where it happened (after the frames before it), and an exception thrown by the
+// wrapped source's Read rethrown by the Read that reaches it. Stopping early (destroying it
+// mid-input) stops the thread after the frame it is decoding.
+class PrefetchingFrameSource : public FrameSource {
+ public:
+  // capacity >= 1 frames. Starts decoding at once, from the wrapped source's next frame.
+  PrefetchingFrameSource(std::unique_ptr<FrameSource> source, int capacity);
+  ~PrefetchingFrameSource() override;
+
+  bool Read(cv::Mat* frame) override;
+  std::optional<double> fps() const override { return fps_; }
+  std::optional<int> frame_count() const override { return frame_count_; }
+  // The wrapped source's names (image lists never change, so this is safe beside decoding).
+  std::string FrameName(int index) const override;
+  // Milliseconds the decoding thread spent in the wrapped source's Read for the frame the last
+  // Read returned (for `foeground bench`).
+  double last_decode_ms() const { return last_decode_ms_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  std::optional<double> fps_;
+  std::optional<int> frame_count_;
+  double last_decode_ms_ = 0.0;
+};
+
 // Lists the image files (by extension: png, jpg, jpeg, bmp, tif, tiff, ppm, pgm, webp) directly
 // inside `dir`, sorted by name.
 std::vector<std::string> ListImages(const std::string& dir);

@@ -1,7 +1,10 @@
 #include "foeground/io/frame_source.h"
 
+#include <atomic>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -105,6 +108,102 @@ TEST_F(FrameSourceTest, VideoRoundTrip) {
   while (src->Read(&f)) ++n;
   EXPECT_EQ(n, 5);
   EXPECT_TRUE(src->error().empty());
+}
+
+// A source whose frames are numbered in their first pixel and that can fail like a decoder
+// (false with an error) or throw at a given frame; it counts its reads.
+class FakeSource : public FrameSource {
+ public:
+  FakeSource(int frames, bool throw_at_end, std::atomic<int>* reads)
+      : frames_(frames), throw_at_end_(throw_at_end), reads_(reads) {
+    description_ = "fake";
+  }
+  bool Read(cv::Mat* frame) override {
+    ++*reads_;
+    if (next_index_ >= frames_) {
+      if (throw_at_end_) throw std::runtime_error("fake: decoder exploded");
+      error_ = "fake: stops decoding at frame " + std::to_string(next_index_);
+      return false;
+    }
+    *frame = cv::Mat(4, 4, CV_8UC3, cv::Scalar(next_index_, 0, 0));
+    ++next_index_;
+    return true;
+  }
+  std::optional<int> frame_count() const override { return frames_ + 1; }
+  std::string FrameName(int index) const override { return "fake#" + std::to_string(index); }
+
+ private:
+  int frames_;
+  bool throw_at_end_;
+  std::atomic<int>* reads_;
+};
+
+// Decoding ahead changes nothing the caller can see: same frames, indices, error at the same
+// place, names and counts.
+TEST(PrefetchingFrameSource, SameFramesIndicesAndErrorAsTheSource) {
+  std::atomic<int> reads{0};
+  auto fake = std::make_unique<FakeSource>(7, false, &reads);
+  cv::Mat f;
+  ASSERT_TRUE(fake->Read(&f));  // as `run` does: the first frame read before wrapping
+  PrefetchingFrameSource src(std::move(fake), 2);
+  EXPECT_EQ(src.next_index(), 1);
+  EXPECT_EQ(*src.frame_count(), 8);
+  EXPECT_EQ(src.FrameName(3), "fake#3");
+  EXPECT_EQ(src.description(), "fake");
+  for (int i = 1; i < 7; ++i) {
+    ASSERT_TRUE(src.Read(&f));
+    EXPECT_EQ(f.at<cv::Vec3b>(0, 0)[0], i);
+    EXPECT_EQ(src.next_index(), i + 1);
+    EXPECT_TRUE(src.error().empty());
+  }
+  EXPECT_FALSE(src.Read(&f));
+  EXPECT_EQ(src.error(), "fake: stops decoding at frame 7");
+  EXPECT_FALSE(src.Read(&f));  // stays at the end
+}
+
+TEST(PrefetchingFrameSource, RethrowsTheSourcesExceptionWhereItHappened) {
+  std::atomic<int> reads{0};
+  PrefetchingFrameSource src(std::make_unique<FakeSource>(3, true, &reads), 2);
+  cv::Mat f;
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(src.Read(&f));
+  EXPECT_THROW(src.Read(&f), std::runtime_error);
+}
+
+// Bounded: the decoder stops capacity frames ahead (plus the one it holds while the queue is
+// full) and does not read the input to its end; destroying the source mid-input stops it.
+TEST(PrefetchingFrameSource, DecodesOnlyAFewFramesAheadAndStopsWhenDestroyed) {
+  std::atomic<int> reads{0};
+  {
+    PrefetchingFrameSource src(std::make_unique<FakeSource>(1000, false, &reads), 3);
+    cv::Mat f;
+    ASSERT_TRUE(src.Read(&f));
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    EXPECT_LE(reads.load(), 1 + 3 + 1);
+  }
+  EXPECT_LE(reads.load(), 1 + 3 + 1);
+}
+
+// A real input through the thread: the shipped-style video round trip gives the same pixels.
+TEST_F(FrameSourceTest, PrefetchedVideoHasTheSamePixels) {
+  const std::string path = (dir_ / "v.mp4").string();
+  {
+    cv::VideoWriter w(path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 12.0,
+                      cv::Size(64, 48));
+    ASSERT_TRUE(w.isOpened());
+    for (int i = 0; i < 9; ++i) w.write(Frame(i * 20));
+  }
+  auto direct = FrameSource::Open(path);
+  PrefetchingFrameSource prefetched(FrameSource::Open(path), 2);
+  cv::Mat a, b;
+  int n = 0;
+  while (direct->Read(&a)) {
+    ASSERT_TRUE(prefetched.Read(&b));
+    EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
+    ++n;
+  }
+  EXPECT_FALSE(prefetched.Read(&b));
+  EXPECT_EQ(prefetched.error(), direct->error());
+  EXPECT_EQ(n, 9);
 }
 
 }  // namespace

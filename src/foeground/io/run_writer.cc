@@ -39,6 +39,7 @@ void RunWriterOptions::Check() const {
   if (!(video_fps > 0.0) || !std::isfinite(video_fps)) {
     throw std::invalid_argument("RunWriterOptions.video_fps must be > 0");
   }
+  if (queue_frames < 0) throw std::invalid_argument("RunWriterOptions.queue_frames must be >= 0");
 }
 
 nlohmann::json FrameResultToJson(const FrameResult& r, const std::string& mode) {
@@ -141,9 +142,39 @@ RunWriter::RunWriter(const std::string& out_dir, cv::Size frame_size,
     if (!video_.isOpened())
       throw std::runtime_error(Path("overlay.mp4") + ": cannot open the video encoder");
   }
+  if (options_.queue_frames > 0) {
+    queue_ = std::make_unique<BoundedQueue<Job>>(static_cast<size_t>(options_.queue_frames));
+    thread_ = std::thread([this] { WriterLoop(); });
+  }
+}
+
+void RunWriter::WriterLoop() {
+  Job job;
+  while (queue_->Pop(&job)) {
+    try {
+      WriteNow(job.frame, job.result);
+    } catch (...) {
+      // Kept for the caller's next Write/Finish; the queue refuses further frames.
+      failure_ = std::current_exception();
+      queue_->Cancel();
+      return;
+    }
+    job = Job();  // release the frame now, not when the next one arrives
+  }
+}
+
+void RunWriter::ThrowIfFailed() {
+  if (!failure_) return;
+  if (thread_.joinable()) thread_.join();
+  std::rethrow_exception(failure_);
 }
 
 RunWriter::~RunWriter() {
+  if (thread_.joinable()) {
+    // Abandoned mid-run: the frames still queued are not written (the run failed anyway).
+    queue_->Cancel();
+    thread_.join();
+  }
   if (finished_) return;
   // Abandoned (an exception unwound past us): remove the temporaries, never rename them.
   frames_.close();
@@ -159,12 +190,36 @@ std::string RunWriter::Path(const std::string& name) const {
   return (fs::path(dir_) / name).string();
 }
 
-void RunWriter::Write(const cv::Mat& frame, const FrameResult& r) {
+void RunWriter::Write(const cv::Mat& frame, const FrameResult& result) {
+  if (!queue_) {
+    WriteNow(frame, result);
+    return;
+  }
+  Write(frame, FrameResult(result));
+}
+
+void RunWriter::Write(const cv::Mat& frame, FrameResult&& result) {
+  if (!queue_) {
+    WriteNow(frame, result);
+    return;
+  }
+  if (finished_) throw std::logic_error("RunWriter::Write after Finish");
+  // A failed writer has cancelled the queue: Push fails and the failure is rethrown. The
+  // failure is read only after Push returns false (or the thread is joined), when the writer
+  // thread has stored it.
+  if (!queue_->Push(Job{frame, std::move(result)})) {
+    if (thread_.joinable()) thread_.join();
+    ThrowIfFailed();
+    throw std::logic_error("RunWriter::Write after the writer stopped");
+  }
+}
+
+void RunWriter::WriteNow(const cv::Mat& frame, const FrameResult& r) {
   if (r.frame_index > 0) frames_ << FrameResultToJson(r, options_.mode).dump() << '\n';
   // Coordinates in the shortest form that reads back as the same double: `foeground classify`
   // on these tracks then sees bit-identical vectors and reproduces the labels exactly (with
   // three decimals a few paper-mode labels near a threshold flipped).
-  std::string row;
+  std::string& row = row_;
   for (size_t i = 0; i < r.vectors.size(); ++i) {
     const FlowVector& v = r.vectors[i];
     row = std::to_string(r.frame_index) + ',' + std::to_string(v.track_id);
@@ -208,6 +263,11 @@ void RunWriter::Write(const cv::Mat& frame, const FrameResult& r) {
 
 void RunWriter::Finish() {
   if (finished_) return;
+  if (thread_.joinable()) {
+    queue_->Close();  // the writer drains the queue, then stops
+    thread_.join();
+  }
+  ThrowIfFailed();
   frames_.close();
   vectors_.close();
   if (frames_.fail() || vectors_.fail()) throw std::runtime_error(dir_ + ": write failed");

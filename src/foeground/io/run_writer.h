@@ -1,14 +1,17 @@
 #pragma once
 
+#include <exception>
 #include <fstream>
 #include <memory>
 #include <string>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
 
 #include "foeground/detect/frame_result.h"
+#include "foeground/io/bounded_queue.h"
 
 namespace foeground {
 
@@ -23,6 +26,11 @@ struct RunWriterOptions {
   double video_fps = 25.0;
   // Detection mode name recorded in frames.jsonl.
   std::string mode = "paper";
+  // 0: Write() writes on the caller's thread. N >= 1: a writer thread of its own writes, and
+  // Write() only queues the frame, waiting while N frames are queued (bounded: a writer that
+  // falls behind slows the run down instead of holding the frames in memory). The files are
+  // byte for byte the same either way.
+  int queue_frames = 0;
 
   void Check() const;
 };
@@ -47,13 +55,26 @@ class RunWriter {
   RunWriter(const RunWriter&) = delete;
   RunWriter& operator=(const RunWriter&) = delete;
 
-  // frame: the input frame (BGR or gray) the result belongs to.
+  // frame: the input frame (BGR or gray) the result belongs to; with a writer thread it is
+  // read later, so its pixels must not be overwritten in place afterwards (a new cv::Mat per
+  // frame, as FrameSource::Read gives, is fine). Throws std::runtime_error on a write failure
+  // (with a writer thread: the failure of an earlier frame, at the next Write or Finish).
   void Write(const cv::Mat& frame, const FrameResult& result);
-  // Flushes and renames everything into place. Throws std::runtime_error on a write failure.
+  void Write(const cv::Mat& frame, FrameResult&& result);
+  // Writes what is queued, then flushes and renames everything into place. Throws
+  // std::runtime_error on a write failure.
   void Finish();
 
  private:
+  struct Job {
+    cv::Mat frame;
+    FrameResult result;
+  };
   std::string Path(const std::string& name) const;
+  void WriteNow(const cv::Mat& frame, const FrameResult& result);
+  void WriterLoop();
+  // Rethrows the writer thread's failure, if any.
+  void ThrowIfFailed();
 
   std::string dir_;
   cv::Size size_;
@@ -61,7 +82,12 @@ class RunWriter {
   std::ofstream frames_, vectors_;
   cv::VideoWriter video_;
   cv::Mat canvas_;
+  std::string row_;
   bool finished_ = false;
+  // The writer thread (queue_frames >= 1) and what it failed with.
+  std::unique_ptr<BoundedQueue<Job>> queue_;
+  std::thread thread_;
+  std::exception_ptr failure_;
 };
 
 }  // namespace foeground
