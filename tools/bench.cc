@@ -20,6 +20,7 @@ struct BenchArgs {
   std::string mode = "geometric";
   bool no_dense = false;
   bool sweep = false;
+  bool no_pipeline = false;
   std::string resize;
   std::string json;
 };
@@ -48,6 +49,7 @@ void Bench(BenchArgs& args) {
     throw UsageError("--no-dense applies to --mode geometric only");
   }
   o.pipeline.geometric.dense = !args.no_dense;
+  o.pipeline_decode = !args.no_pipeline;
   if (!args.resize.empty()) {
     if (args.sweep) throw UsageError("--resize and --sweep exclude each other");
     o.resize = ParseSize(args.resize);
@@ -109,6 +111,8 @@ void RegisterBench(CLI::App& app) {
                   "OpenCV worker threads (0 = OpenCV's default: all cores)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--no-pipeline", args->no_pipeline,
+                "Decode on the processing thread (default: decoding on a thread of its own)");
   cmd->add_flag("--sweep", args->sweep,
                 "Time vs max features (250..4000) and vs resolution (640x360..1920x1080)");
   cmd->add_option("--json", args->json, "Also write the figures as JSON (docs/bench.md)");

@@ -30,8 +30,8 @@ std::string SizeText(cv::Size size) {
 
 // Per-frame samples of every stage, in the order the tables print them.
 struct Samples {
-  std::vector<double> decode, resize, gray, tracking, detection, ego, classification, dense, masks,
-      frame;
+  std::vector<double> decode, wait, resize, gray, tracking, detection, ego, classification, dense,
+      masks, frame;
 };
 
 StageStats Stats(const std::string& name, const std::vector<double>& ms) {
@@ -45,17 +45,31 @@ StageStats Stats(const std::string& name, const std::vector<double>& ms) {
   return s;
 }
 
-// Reads the next frame, re-opening the input at its end. Counts the openings in *passes.
-bool ReadLooping(const std::string& input, std::unique_ptr<FrameSource>* source, int* passes,
-                 cv::Mat* frame) {
-  if (*source && (*source)->Read(frame)) return true;
-  if (*source && !(*source)->error().empty()) throw std::runtime_error((*source)->error());
-  *source = FrameSource::Open(input);
-  ++*passes;
-  if ((*source)->Read(frame)) return true;
-  throw std::runtime_error((*source)->error().empty() ? input + ": no frame could be read"
-                                                      : (*source)->error());
-}
+// The input over and over: re-opened at its end, so that a short clip gives any number of
+// frames. next_index() restarts at each opening, so next_index() == 1 after a Read marks the
+// first frame of a pass. A decoding error (or an input without a frame) throws.
+class LoopingSource : public FrameSource {
+ public:
+  explicit LoopingSource(std::string input) : input_(std::move(input)) { description_ = input_; }
+  bool Read(cv::Mat* frame) override {
+    if (source_ && source_->Read(frame)) {
+      next_index_ = source_->next_index();
+      return true;
+    }
+    if (source_ && !source_->error().empty()) throw std::runtime_error(source_->error());
+    source_ = FrameSource::Open(input_);
+    if (!source_->Read(frame)) {
+      throw std::runtime_error(source_->error().empty() ? input_ + ": no frame could be read"
+                                                        : source_->error());
+    }
+    next_index_ = source_->next_index();
+    return true;
+  }
+
+ private:
+  std::string input_;
+  std::unique_ptr<FrameSource> source_;
+};
 
 double CpuSeconds() {
   rusage usage{};
@@ -216,20 +230,35 @@ BenchResult RunBench(const BenchOptions& options) {
   Samples samples;
   cv::Mat resized;
   double vectors = 0.0;
+  // Pipelined (default): the decoding runs on a thread of its own, a bounded queue ahead, as in
+  // `foeground run`; its time per frame is measured there, and "wait" is how long the
+  // processing waited for a decoded frame (0 when the decoder keeps ahead).
+  std::unique_ptr<FrameSource> frames = std::make_unique<LoopingSource>(options.input);
+  PrefetchingFrameSource* prefetch = nullptr;
+  if (options.pipeline_decode) {
+    auto p = std::make_unique<PrefetchingFrameSource>(std::move(frames), 2);
+    prefetch = p.get();
+    frames = std::move(p);
+  }
+  result.pipelined = options.pipeline_decode;
   const Stopwatch wall;
   const double cpu_start = CpuSeconds();
   while (result.frames < options.frames) {
     Stopwatch watch;
-    const int passes_before = result.passes;
-    ReadLooping(options.input, &source, &result.passes, &frame);
-    const double decode_ms = watch.LapMs();
+    frames->Read(&frame);  // LoopingSource never ends: it throws instead
+    const double read_ms = watch.LapMs();
+    const double decode_ms = prefetch ? prefetch->last_decode_ms() : read_ms;
+    const double wait_ms = prefetch ? read_ms : 0.0;
     if (frame.size() != result.native_size) {
       throw std::runtime_error(
-          options.input + ": frame " + std::to_string(source->next_index() - 1) + " is " +
+          options.input + ": frame " + std::to_string(frames->next_index() - 1) + " is " +
           SizeText(frame.size()) + ", expected " + SizeText(result.native_size));
     }
     // The jump from the last frame back to the first is not motion.
-    if (result.passes != passes_before && result.frames > 0) pipeline.Reset();
+    if (frames->next_index() == 1) {
+      ++result.passes;
+      if (result.frames > 0) pipeline.Reset();
+    }
     double resize_ms = 0.0;
     const cv::Mat* input = &frame;
     if (resize) {
@@ -248,6 +277,7 @@ BenchResult RunBench(const BenchOptions& options) {
     ++result.classified_frames;
     vectors += static_cast<double>(r.vectors.size());
     samples.decode.push_back(decode_ms);
+    samples.wait.push_back(wait_ms);
     samples.resize.push_back(resize_ms);
     samples.gray.push_back(t.gray_ms);
     samples.tracking.push_back(t.tracking_ms);
@@ -265,6 +295,7 @@ BenchResult RunBench(const BenchOptions& options) {
   result.peak_rss_mb = PeakRssMb();
 
   result.stages.push_back(Stats("decode", samples.decode));
+  if (result.pipelined) result.stages.push_back(Stats("wait", samples.wait));
   if (resize) result.stages.push_back(Stats("resize", samples.resize));
   result.stages.push_back(Stats("gray", samples.gray));
   result.stages.push_back(Stats("tracking", samples.tracking));
@@ -334,7 +365,8 @@ std::string FormatBenchResult(const BenchResult& r) {
   if (r.size != r.native_size) out << " (resized from " << SizeText(r.native_size) << ")";
   out << ", max_features " << r.max_features << ", " << r.frames << " frames (" << r.passes
       << (r.passes == 1 ? " pass" : " passes") << ", " << r.classified_frames
-      << " with flow), OpenCV threads " << r.opencv_threads << "\n";
+      << " with flow), OpenCV threads " << r.opencv_threads
+      << (r.pipelined ? ", decoding on its own thread" : ", not pipelined") << "\n";
   out << Pad("stage", 16) << PadLeft("mean ms", 10) << PadLeft("p95 ms", 10) << "\n";
   for (const StageStats& s : r.stages) {
     out << Pad(s.name, 16) << PadLeft(Format("%.3f", s.mean_ms), 10)
@@ -405,6 +437,7 @@ nlohmann::json BenchResultToJson(const BenchResult& r) {
           {"classified_frames", r.classified_frames},
           {"passes", r.passes},
           {"opencv_threads", r.opencv_threads},
+          {"pipelined", r.pipelined},
           {"stages", stages},
           {"wall_s", r.wall_s},
           {"frames_per_s", r.frames_per_s},

@@ -35,6 +35,9 @@ struct BenchOptions {
   // OpenCV worker threads for the run (cv::setNumThreads; restored afterwards); 0 = leave
   // OpenCV's default (all cores). 1 gives figures that depend less on other processes' load.
   int opencv_threads = 0;
+  // Decode on a thread of its own, a bounded queue ahead of the processing, as `foeground run`
+  // does (false: decode and process one after the other).
+  bool pipeline_decode = true;
 
   // Throws std::invalid_argument naming the field.
   void Check() const;
@@ -58,12 +61,16 @@ struct BenchResult {
   int classified_frames = 0;  // of those, frames with a previous frame (stage statistics)
   int passes = 0;             // times the input was opened (loops)
   int opencv_threads = 0;     // cv::getNumThreads() during the run
-  // Per stage, over the classified frames, in order: decode, resize (only with a resize), gray,
-  // tracking, detection, ego-motion, classification, dense, masks/objects, and "frame" = all of
-  // them (decode + resize + Pipeline::Process) for one frame.
+  bool pipelined = false;     // decoding on its own thread (BenchOptions.pipeline_decode)
+  // Per stage, over the classified frames, in order: decode (on the decoding thread when
+  // pipelined), wait (pipelined only: the processing waiting for a decoded frame), resize (only
+  // with a resize), gray, tracking, detection, ego-motion, classification, dense,
+  // masks/objects, and "frame" = the work of one frame (decode + resize + Pipeline::Process),
+  // whichever thread did it.
   std::vector<StageStats> stages;
   double wall_s = 0.0;        // first decode to last result, input re-opening included
-  double frames_per_s = 0.0;  // frames / wall_s: end to end, decode included
+  double frames_per_s = 0.0;  // frames / wall_s: end to end, decode included (overlapped when
+                              // pipelined)
   // CPU time (user + system, all threads) of the process over the same span, per frame: what
   // the work costs regardless of how busy the machine is (wall time also counts waiting).
   double cpu_ms_per_frame = 0.0;

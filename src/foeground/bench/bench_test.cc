@@ -124,15 +124,33 @@ TEST_F(RunBenchTest, LoopsTheInputAndReportsEveryStage) {
     EXPECT_GE(s.p95_ms, 0.0);
     EXPECT_GE(s.mean_ms, 0.0);
   }
-  EXPECT_EQ(names,
-            (std::vector<std::string>{"decode", "gray", "tracking", "detection", "ego-motion",
-                                      "classification", "dense", "masks/objects", "frame"}));
+  // Pipelined by default: decoding on its own thread, and the wait for it as a stage.
+  EXPECT_TRUE(r.pipelined);
+  EXPECT_EQ(names, (std::vector<std::string>{"decode", "wait", "gray", "tracking", "detection",
+                                             "ego-motion", "classification", "dense",
+                                             "masks/objects", "frame"}));
   EXPECT_GT(r.frames_per_s, 0.0);
   EXPECT_GT(r.peak_rss_mb, 1.0);
   EXPECT_GT(r.mean_vectors, 10.0);
   const nlohmann::json j = BenchResultToJson(r);
   EXPECT_EQ(j.at("frames").get<int>(), 10);
   EXPECT_TRUE(j.at("stages").contains("tracking"));
+  EXPECT_TRUE(j.at("pipelined").get<bool>());
+}
+
+// Without pipelining the same frames and passes, decoding timed inline and no wait stage.
+TEST_F(RunBenchTest, DecodesInlineWithoutPipelining) {
+  BenchOptions o;
+  o.input = dir_.string();
+  o.frames = 10;
+  o.pipeline_decode = false;
+  const BenchResult r = RunBench(o);
+  EXPECT_FALSE(r.pipelined);
+  EXPECT_EQ(r.frames, 10);
+  EXPECT_EQ(r.passes, 3);
+  EXPECT_EQ(r.classified_frames, 7);
+  EXPECT_EQ(r.stages[0].name, "decode");
+  EXPECT_EQ(r.stages[1].name, "gray");
 }
 
 TEST_F(RunBenchTest, ResizesAndSweeps) {
@@ -148,7 +166,7 @@ TEST_F(RunBenchTest, ResizesAndSweeps) {
   EXPECT_EQ(rows[2].axis, "resolution");
   EXPECT_EQ(rows[2].result.size, cv::Size(160, 90));
   EXPECT_EQ(rows[2].result.native_size, cv::Size(320, 180));
-  EXPECT_EQ(rows[2].result.stages[1].name, "resize");
+  EXPECT_EQ(rows[2].result.stages[2].name, "resize");  // after decode and wait
   EXPECT_FALSE(FormatSweep(rows).empty());
 }
 
