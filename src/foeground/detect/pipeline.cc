@@ -30,10 +30,29 @@ void PipelineOptions::Check() const {
   if (mode == DetectionMode::kGeometric) geometric.Check();
 }
 
+namespace {
+
+// The LK window when the options leave it to the mode (lk_window_px = 0). Geometric mode: 15 px,
+// which on the synthetic scenarios (4 scenes x 3 seeds) gave smaller FOE and speed errors and a
+// higher mask and vector F-measure than OpenCV's 21 px, for ~40 % less LK time. Paper mode keeps
+// 21 px, with which its figures were measured: at 15 px its FOE and speed errors were smaller
+// but its (low) F-measures were not higher.
+FeatureTrackerOptions TrackerOptionsFor(const PipelineOptions& options) {
+  FeatureTrackerOptions tracker = options.tracker;
+  if (tracker.lk_window_px == 0) {
+    tracker.lk_window_px = options.mode == DetectionMode::kGeometric ? 15 : kDefaultLkWindowPx;
+  }
+  return tracker;
+}
+
+}  // namespace
+
 Pipeline::Pipeline(const Camera& camera, std::optional<double> camera_height_m,
                    std::optional<double> fps, cv::Size image_size, const PipelineOptions& options,
                    cv::Mat ignore_mask)
-    : options_(options), size_(image_size), tracker_(options.tracker, std::move(ignore_mask)) {
+    : options_(options),
+      size_(image_size),
+      tracker_(TrackerOptionsFor(options), std::move(ignore_mask)) {
   options_.Check();
   if (options_.mode == DetectionMode::kPaper) {
     paper_ =

@@ -28,7 +28,9 @@ void FeatureTrackerOptions::Check() const {
   if (block_size < 3 || block_size % 2 == 0) fail("block_size", "must be odd and >= 3");
   if (!(min_eigenvalue >= 0.0)) fail("min_eigenvalue", "must be >= 0");
   if (fast_threshold < 1) fail("fast_threshold", "must be >= 1");
-  if (lk_window_px < 5 || lk_window_px % 2 == 0) fail("lk_window_px", "must be odd and >= 5");
+  if (lk_window_px != 0 && (lk_window_px < 5 || lk_window_px % 2 == 0)) {
+    fail("lk_window_px", "must be 0 or odd and >= 5");
+  }
   if (lk_levels < 0) fail("lk_levels", "must be >= 0");
   if (lk_max_iterations < 1) fail("lk_max_iterations", "must be >= 1");
   if (!(lk_epsilon > 0.0)) fail("lk_epsilon", "must be > 0");
@@ -40,6 +42,7 @@ void FeatureTrackerOptions::Check() const {
 FeatureTracker::FeatureTracker(const FeatureTrackerOptions& options, cv::Mat ignore_mask)
     : options_(options), ignore_mask_(std::move(ignore_mask)) {
   options_.Check();
+  if (options_.lk_window_px == 0) options_.lk_window_px = kDefaultLkWindowPx;
   if (!ignore_mask_.empty() && ignore_mask_.type() != CV_8UC1) {
     throw std::invalid_argument("ignore mask must be an 8-bit single-channel image");
   }

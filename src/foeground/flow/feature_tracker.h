@@ -9,6 +9,9 @@
 
 namespace foeground {
 
+// OpenCV's default LK window, pixels: FeatureTrackerOptions.lk_window_px = 0 outside a Pipeline.
+inline constexpr int kDefaultLkWindowPx = 21;
+
 struct FeatureTrackerOptions {
   // Target number of live tracks over the whole image. >= 1.
   int max_features = 1500;
@@ -35,8 +38,10 @@ struct FeatureTrackerOptions {
   double min_eigenvalue = 1e-4;
   // FAST threshold (intensity levels) when detector = kFast.
   int fast_threshold = 20;
-  // Pyramidal Lucas-Kanade: window side (pixels, odd >= 5) and pyramid levels (>= 0).
-  int lk_window_px = 21;
+  // Pyramidal Lucas-Kanade: window side (pixels, odd >= 5; 0 = the caller's choice: inside a
+  // Pipeline the detection mode's, see detect/pipeline.h, else kDefaultLkWindowPx) and pyramid
+  // levels (>= 0).
+  int lk_window_px = 0;
   int lk_levels = 3;
   int lk_max_iterations = 30;
   double lk_epsilon = 0.01;
