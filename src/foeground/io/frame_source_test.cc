@@ -28,6 +28,15 @@ class FrameSourceTest : public ::testing::Test {
     cv::Mat m(48, 64, CV_8UC3, cv::Scalar(i * 10, 0, 0));
     return m;
   }
+  // dir_/v.mp4 at 12 frames/s: frames Frame(0), Frame(step), ... (n of them). Returns its path.
+  std::string WriteVideo(int n, int step) const {
+    const std::string path = (dir_ / "v.mp4").string();
+    cv::VideoWriter w(path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 12.0,
+                      cv::Size(64, 48));
+    EXPECT_TRUE(w.isOpened());
+    for (int i = 0; i < n; ++i) w.write(Frame(i * step));
+    return path;
+  }
   fs::path dir_;
 };
 
@@ -93,13 +102,7 @@ TEST_F(FrameSourceTest, UnreadableImageStopsWithFrameNumber) {
 }
 
 TEST_F(FrameSourceTest, VideoRoundTrip) {
-  const std::string path = (dir_ / "v.mp4").string();
-  {
-    cv::VideoWriter w(path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 12.0,
-                      cv::Size(64, 48));
-    ASSERT_TRUE(w.isOpened());
-    for (int i = 0; i < 5; ++i) w.write(Frame(i * 5));
-  }
+  const std::string path = WriteVideo(5, 5);
   auto src = FrameSource::Open(path);
   ASSERT_TRUE(src->fps().has_value());
   EXPECT_NEAR(*src->fps(), 12.0, 1e-6);
@@ -185,13 +188,7 @@ TEST(PrefetchingFrameSource, DecodesOnlyAFewFramesAheadAndStopsWhenDestroyed) {
 
 // A real input through the thread: the shipped-style video round trip gives the same pixels.
 TEST_F(FrameSourceTest, PrefetchedVideoHasTheSamePixels) {
-  const std::string path = (dir_ / "v.mp4").string();
-  {
-    cv::VideoWriter w(path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 12.0,
-                      cv::Size(64, 48));
-    ASSERT_TRUE(w.isOpened());
-    for (int i = 0; i < 9; ++i) w.write(Frame(i * 20));
-  }
+  const std::string path = WriteVideo(9, 20);
   auto direct = FrameSource::Open(path);
   PrefetchingFrameSource prefetched(FrameSource::Open(path), 2);
   cv::Mat a, b;
