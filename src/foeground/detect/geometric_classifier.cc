@@ -243,24 +243,15 @@ struct GeometricClassifier::Impl {
     a.sys_perp = k * a.sys_perp + ev.sys_perp;
     a.back = k * a.back + ev.back;
     a.v_par = k2 * a.v_par + ev.s_par * ev.s_par;
-    if (ev.has_ground) {
-      a.ground = k * a.ground + ev.ground;
-      a.v_ground = k2 * a.v_ground + ev.s_par * ev.s_par;
-      a.sys_ground = k * a.sys_ground + ev.sys_ground;
-    } else {
-      a.ground = k * a.ground;
-      a.v_ground = k2 * a.v_ground;
-      a.sys_ground = k * a.sys_ground;
-    }
-    if (ev.has_fast) {
-      a.fast = k * a.fast + ev.fast;
-      a.v_fast = k2 * a.v_fast + ev.s_par * ev.s_par;
-      a.sys_fast = k * a.sys_fast + ev.sys_fast;
-    } else {
-      a.fast = k * a.fast;
-      a.v_fast = k2 * a.v_fast;
-      a.sys_fast = k * a.sys_fast;
-    }
+    // A bound that did not apply this frame only decays: its sums carry no new term.
+    auto decay_add = [&](bool has, double value, double sys, double* sum, double* var,
+                         double* sys_sum) {
+      *sum = k * *sum + (has ? value : 0.0);
+      *var = k2 * *var + (has ? ev.s_par * ev.s_par : 0.0);
+      *sys_sum = k * *sys_sum + (has ? sys : 0.0);
+    };
+    decay_add(ev.has_ground, ev.ground, ev.sys_ground, &a.ground, &a.v_ground, &a.sys_ground);
+    decay_add(ev.has_fast, ev.fast, ev.sys_fast, &a.fast, &a.v_fast, &a.sys_fast);
     a.last_frame = frame;
     double z = std::abs(a.perp) / std::sqrt(a.v_perp + a.sys_perp * a.sys_perp);
     if (a.v_fast > 0.0) z = std::max(z, a.fast / std::sqrt(a.v_fast + a.sys_fast * a.sys_fast));
