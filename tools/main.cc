@@ -12,25 +12,12 @@
 #include <CLI/CLI.hpp>
 #include <opencv2/core/utils/logger.hpp>
 
+#include "foeground/core/one_line.h"
 #include "tools/commands.h"
 
 namespace {
 
-// What reaches the terminal is one line: OpenCV's and CLI11's messages can span several.
-std::string OneLine(const std::string& text) {
-  std::string out;
-  bool space = false;
-  for (char c : text) {
-    if (std::isspace(static_cast<unsigned char>(c))) {
-      space = !out.empty();
-      continue;
-    }
-    if (space) out += ' ';
-    space = false;
-    out += c;
-  }
-  return out;
-}
+using foeground::OneLine;
 
 void PrintError(const char* what) { std::cerr << "foeground: " << OneLine(what) << "\n"; }
 

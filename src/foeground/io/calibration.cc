@@ -19,6 +19,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "foeground/core/one_line.h"
 #include "foeground/io/atomic_file.h"
 #include "foeground/io/yaml_reader.h"
 
@@ -51,22 +52,6 @@ class ContentError : public std::runtime_error {
 [[noreturn]] void Fail(const std::string& message) { throw ContentError(message); }
 [[noreturn]] void FailAt(int line, const std::string& message) {
   throw ContentError(message, line);
-}
-
-// Messages end up as one line on a terminal: OpenCV's own messages contain newlines.
-std::string OneLine(const std::string& text) {
-  std::string out;
-  bool space = false;
-  for (char c : text) {
-    if (std::isspace(static_cast<unsigned char>(c))) {
-      space = !out.empty();
-      continue;
-    }
-    if (space) out += ' ';
-    space = false;
-    out += c;
-  }
-  return out;
 }
 
 bool StartsWith(std::string_view text, std::string_view prefix) {
