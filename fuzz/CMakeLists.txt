@@ -15,7 +15,7 @@ endfunction()
 
 foeground_fuzz_library(foeground_fuzz_calibration ${FOEGROUND_SRC}/io/calibration.cc
                        ${FOEGROUND_SRC}/io/yaml_reader.cc ${FOEGROUND_SRC}/io/atomic_file.cc
-                       ${FOEGROUND_SRC}/core/camera.cc)
+                       ${FOEGROUND_SRC}/core/camera.cc ${FOEGROUND_SRC}/core/one_line.cc)
 target_link_libraries(foeground_fuzz_calibration PUBLIC opencv_core opencv_calib3d Eigen3::Eigen)
 foeground_fuzz_library(foeground_fuzz_tracks ${FOEGROUND_SRC}/io/tracks_csv.cc
                        ${FOEGROUND_SRC}/io/atomic_file.cc)
