@@ -10,40 +10,18 @@
 #include <string>
 
 #include <gtest/gtest.h>
+
 #include <nlohmann/json.hpp>
+#include "cli_util.h"
 
 namespace {
 namespace fs = std::filesystem;
 
 const std::string kSample = std::string(FOEGROUND_SOURCE_DIR) + "/data/udacity-highway";
 
-struct CommandResult {
-  int exit_code = -1;
-  std::string stdout_text, stderr_text;
-};
-
-std::string Slurp(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-CommandResult RunCli(const std::string& args) {
-  const std::string tag = std::to_string(getpid());
-  const fs::path out = fs::temp_directory_path() / ("foeground_bench_out_" + tag);
-  const fs::path err = fs::temp_directory_path() / ("foeground_bench_err_" + tag);
-  const std::string cmd =
-      std::string(FOEGROUND_CLI) + " " + args + " > " + out.string() + " 2> " + err.string();
-  const int status = std::system(cmd.c_str());
-  CommandResult r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.stdout_text = Slurp(out);
-  r.stderr_text = Slurp(err);
-  fs::remove(out);
-  fs::remove(err);
-  return r;
-}
+using foeground::cli_test::CommandResult;
+using foeground::cli_test::RunCli;
+using foeground::cli_test::Slurp;
 
 const char* const kStages[] = {"decode",    "gray",          "tracking",
                                "detection", "ego-motion",    "classification",

@@ -11,37 +11,16 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+
 #include <nlohmann/json.hpp>
+#include "cli_util.h"
 
 namespace {
 namespace fs = std::filesystem;
 
-struct CommandResult {
-  int exit_code = -1;
-  std::string stdout_text, stderr_text;
-};
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-CommandResult RunCli(const std::string& args) {
-  const fs::path base =
-      fs::temp_directory_path() / ("foeground_cli_cmp_" + std::to_string(getpid()));
-  const std::string out = base.string() + ".out", err = base.string() + ".err";
-  const std::string cmd = std::string(FOEGROUND_CLI) + " " + args + " > " + out + " 2> " + err;
-  const int status = std::system(cmd.c_str());
-  CommandResult r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.stdout_text = Slurp(out);
-  r.stderr_text = Slurp(err);
-  fs::remove(out);
-  fs::remove(err);
-  return r;
-}
+using foeground::cli_test::CommandResult;
+using foeground::cli_test::RunCli;
+using foeground::cli_test::Slurp;
 
 class CliCompareTest : public ::testing::Test {
  protected:

@@ -12,34 +12,19 @@
 #include <string>
 
 #include <gtest/gtest.h>
+
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
+#include "cli_util.h"
 
 namespace {
 namespace fs = std::filesystem;
 
 const std::string kSample = std::string(FOEGROUND_SOURCE_DIR) + "/data/udacity-highway";
 
-struct CommandResult {
-  int exit_code = -1;
-  std::string stderr_text;
-};
-
-CommandResult RunCli(const std::string& args) {
-  const fs::path err =
-      fs::temp_directory_path() / ("foeground_cli_err_" + std::to_string(getpid()));
-  const std::string cmd = std::string(FOEGROUND_CLI) + " " + args + " 2> " + err.string();
-  const int status = std::system(cmd.c_str());
-  CommandResult r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(err);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  r.stderr_text = ss.str();
-  fs::remove(err);
-  return r;
-}
+using foeground::cli_test::CommandResult;
+using foeground::cli_test::RunCli;
 
 // ctest runs every test in its own process, so each gets its own run in its own directory.
 class CliRunTest : public ::testing::Test {
