@@ -150,6 +150,11 @@ void BindOptions(py::module_& m) {
       .def_readwrite("lk_epsilon", &FeatureTrackerOptions::lk_epsilon)
       .def_readwrite("max_forward_backward_px", &FeatureTrackerOptions::max_forward_backward_px)
       .def_readwrite("max_patch_error", &FeatureTrackerOptions::max_patch_error)
+      .def_readwrite("min_corner_ratio", &FeatureTrackerOptions::min_corner_ratio)
+      .def_readwrite("priority_max_features", &FeatureTrackerOptions::priority_max_features)
+      .def_readwrite("priority_min_distance_px", &FeatureTrackerOptions::priority_min_distance_px)
+      .def_readwrite("priority_max_area_fraction",
+                     &FeatureTrackerOptions::priority_max_area_fraction)
       .def_readwrite("border_px", &FeatureTrackerOptions::border_px);
   EnumField(tracker, "detector", &FeatureTrackerOptions::detector, kDetectors,
             "'shi-tomasi' or 'fast'");
@@ -215,6 +220,10 @@ void BindOptions(py::module_& m) {
       .def_readwrite("ego", &G::ego)
       .def_readwrite("evidence", &G::evidence)
       .def_readwrite("flow_noise_px", &G::flow_noise_px)
+      .def_readwrite("flow_noise_rel", &G::flow_noise_rel)
+      .def_readwrite("attached_min_road_flow_px", &G::attached_min_road_flow_px)
+      .def_readwrite("attached_max_flow_fraction", &G::attached_max_flow_fraction)
+      .def_readwrite("object_depth_max_height_m", &G::object_depth_max_height_m)
       .def_readwrite("foe_sigma_floor_px", &G::foe_sigma_floor_px)
       .def_readwrite("min_foe_distance_px", &G::min_foe_distance_px)
       .def_readwrite("ground_margin", &G::ground_margin)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <iterator>
 #include <stdexcept>
 #include <unordered_map>
@@ -39,6 +40,12 @@ void GeometricClassifierOptions::Check() const {
   ego.Check();
   evidence.Check();
   if (!(flow_noise_px > 0.0)) fail("flow_noise_px", "must be > 0");
+  if (!(flow_noise_rel >= 0.0)) fail("flow_noise_rel", "must be >= 0");
+  if (!(object_depth_max_height_m > 0.0)) fail("object_depth_max_height_m", "must be > 0");
+  if (!(attached_min_road_flow_px > 0.0)) fail("attached_min_road_flow_px", "must be > 0");
+  if (!(attached_max_flow_fraction >= 0.0 && attached_max_flow_fraction < 1.0)) {
+    fail("attached_max_flow_fraction", "must be in [0, 1)");
+  }
   if (!(foe_sigma_floor_px >= 0.0)) fail("foe_sigma_floor_px", "must be >= 0");
   if (!(min_foe_distance_px >= 0.0)) fail("min_foe_distance_px", "must be >= 0");
   if (!(ground_margin >= 0.0 && ground_margin < 1.0)) fail("ground_margin", "must be in [0, 1)");
@@ -280,6 +287,10 @@ struct GeometricClassifier::Impl {
     }
     const Eigen::Vector2d e = (reversing ? -radial : radial) / rho;
     const double d_par = d.dot(e);
+    // LK's error grows with the displacement (the patch changes scale and blurs between the
+    // frames; coarse pyramid levels carry the match): a relative term on top of the floor.
+    const double rel = options.flow_noise_rel * d.norm();
+    noise = std::sqrt(noise * noise + rel * rel);
     ev.perp = Cross(e, d);
     ev.sys_perp = d.norm() * sigma_foe / rho;
     ev.s_perp = std::sqrt(noise * noise + ev.sys_perp * ev.sys_perp);
@@ -297,6 +308,14 @@ struct GeometricClassifier::Impl {
         ev.has_ground = true;
         ev.road = g->norm();
         z = std::max(z, ev.ground / noise);  // slower than the road: farther
+        // Still where the road streams past: fixed to the camera (a reflection in the
+        // windshield, dirt on the lens, the hood), not an object of the scene.
+        if (ev.road >= options.attached_min_road_flow_px &&
+            d.norm() <= std::max(3.0 * noise, options.attached_max_flow_fraction * ev.road)) {
+          ev.usable = false;
+          ev.z = 0.0;
+          return ev;
+        }
       }
     }
     ev.z = z;
@@ -313,11 +332,13 @@ struct GeometricClassifier::Impl {
   // poles, standing still behind that road point, pass. The bound is the tighter the closer the
   // road track below is to the object's foot; with sparse tracks it is loose by the gap.
   void ObjectDepthTest(const std::vector<Eigen::Vector2d>& p0, const Eigen::Vector2d& foe,
+                       const GroundPlane& plane, double height_m,
                        const std::vector<VectorLabel>& labels, std::vector<Evidence>* evidences) {
     const double band = options.object_depth_band_px;
     const int bins = std::max(1, static_cast<int>(std::ceil(size.width / band)));
     struct RoadPoint {
       double y, x, rate;  // rate = road radial flow / distance from the FOE
+      double below;       // pixels below the horizon
     };
     std::vector<std::vector<RoadPoint>> by_bin(bins);
     auto bin_of = [&](double x) { return std::clamp(static_cast<int>(x / band), 0, bins - 1); };
@@ -332,7 +353,8 @@ struct GeometricClassifier::Impl {
         continue;
       }
       const double rho = (p0[j] - foe).norm();
-      by_bin[bin_of(p0[j].x())].push_back({p0[j].y(), p0[j].x(), ev.road / rho});
+      by_bin[bin_of(p0[j].x())].push_back(
+          {p0[j].y(), p0[j].x(), ev.road / rho, plane.BelowHorizonPx(camera, p0[j])});
     }
     for (auto& b : by_bin) {
       std::sort(b.begin(), b.end(),
@@ -357,6 +379,15 @@ struct GeometricClassifier::Impl {
         }
       }
       if (!best) continue;
+      // Only what can stand on the road: at the road point's depth this point would be
+      // h (b_road - b) / b_road above the road (b = pixels below the horizon; flat road, small
+      // pitch). Higher than a truck: something overhanging (a tree's canopy, a sign gantry, a
+      // bridge), which may be closer than the road point and flow faster without moving.
+      const double b = plane.BelowHorizonPx(camera, p0[i]);
+      if (best->below > 0.0 &&
+          height_m * (best->below - b) / best->below > options.object_depth_max_height_m) {
+        continue;
+      }
       const double rho = (p0[i] - foe).norm();
       const double bound = rho * best->rate;
       ev.fast = ev.par - (1.0 + options.object_depth_margin) * bound;
@@ -502,9 +533,11 @@ struct GeometricClassifier::Impl {
         evidences[i] = Score(p0[i], d[i], foe, ego.reversing, sigma_foe, options.flow_noise_px,
                              plane ? &*plane : nullptr, step);
         rep.z[i] = evidences[i].z;
+        if (!evidences[i].usable) r.labels[i] = VectorLabel::kOutlier;
       }
       if (plane && step > 0.0 && options.object_depth_band_px > 0.0) {
-        ObjectDepthTest(p0, foe, r.labels, &evidences);
+        ObjectDepthTest(p0, foe, *plane, height.value_or(Height().value_or(kNominalHeightM)),
+                        r.labels, &evidences);
         for (size_t i = 0; i < n; ++i) rep.z[i] = std::max(rep.z[i], evidences[i].z);
       }
       scored = true;
@@ -573,7 +606,7 @@ struct GeometricClassifier::Impl {
       if (r.labels[i] != VectorLabel::kMoving) continue;
       moving_points.emplace_back(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
     }
-    FillTrackClusters(vectors, r.labels);
+    FillTrackClusters(vectors, r.labels, &rep.track_groups);
     rep.timings.masks_ms = watch.LapMs();
     const bool have_dense = options.dense && !gray.empty() && scored &&
                             Dense(prev_gray, gray, ego, plane ? &*plane : nullptr, step, sigma_foe);
@@ -606,7 +639,8 @@ struct GeometricClassifier::Impl {
   // hull_min_tracks is filled by its convex hull. Cars, buses, cyclists and pedestrians are close
   // to convex in the image; the hull never reaches beyond the outermost moving tracks.
   void FillTrackClusters(const std::vector<FlowVector>& vectors,
-                         const std::vector<VectorLabel>& labels) {
+                         const std::vector<VectorLabel>& labels,
+                         std::vector<TrackGroup>* track_groups) {
     std::vector<size_t> movers;
     for (size_t i = 0; i < vectors.size(); ++i) {
       if (labels[i] == VectorLabel::kMoving) movers.push_back(i);
@@ -633,9 +667,12 @@ struct GeometricClassifier::Impl {
       }
     }
     std::unordered_map<int, std::vector<cv::Point>> groups;
+    std::unordered_map<int, std::vector<size_t>> members;
     for (size_t a = 0; a < m; ++a) {
       const Eigen::Vector2d& p = vectors[movers[a]].p1;
-      groups[find(static_cast<int>(a))].emplace_back(cvRound(p.x()), cvRound(p.y()));
+      const int root = find(static_cast<int>(a));
+      groups[root].emplace_back(cvRound(p.x()), cvRound(p.y()));
+      members[root].push_back(movers[a]);
     }
     std::vector<cv::Point> hull;
     for (const auto& [root, points] : groups) {
@@ -644,6 +681,16 @@ struct GeometricClassifier::Impl {
       for (const cv::Point& p : points) {
         cv::circle(sparse, p, options.mask_radius_px, 255, cv::FILLED);
       }
+      TrackGroup group;
+      group.box = cv::boundingRect(points);
+      group.num_tracks = size;
+      std::vector<double> fx, fy;
+      for (size_t i : members[root]) {
+        fx.push_back(vectors[i].p1.x() - vectors[i].p0.x());
+        fy.push_back(vectors[i].p1.y() - vectors[i].p0.y());
+      }
+      group.median_flow = {Median(fx), Median(fy)};
+      track_groups->push_back(group);
       if (options.hull_min_tracks > 0 && size >= options.hull_min_tracks) {
         cv::convexHull(points, hull);
         cv::fillConvexPoly(sparse, hull, 255);

@@ -46,6 +46,8 @@ struct GeometricClassifierOptions {
   TrackEvidenceOptions evidence;
   // Standard deviation of one vector's flow (both end points' tracking noise), pixels (> 0).
   double flow_noise_px = 0.35;
+  // ... plus this fraction of the flow's length, in quadrature (>= 0).
+  double flow_noise_rel = 0.04;
   // Floor of the FOE's standard deviation used in the direction test, pixels (>= 0): the
   // refinement's covariance ignores model error (lens, rolling shutter).
   double foe_sigma_floor_px = 3.0;
@@ -54,6 +56,13 @@ struct GeometricClassifierOptions {
   // Ground bound: a static point's radial flow must be >= (1 - ground_margin) x the road's.
   // The margin absorbs the scale's uncertainty and road slope (0..1).
   double ground_margin = 0.3;
+  // Fixed to the camera: below the horizon where the road flows at least
+  // attached_min_road_flow_px (pixels per frame), a vector shorter than
+  // max(3 noise sigmas, attached_max_flow_fraction x the road's flow) is an outlier, not a mover:
+  // a windshield reflection, dirt on the lens, the hood. (A vehicle ahead that keeps our speed
+  // within a few metres would be one too; at such road flow that means tailgating at speed.)
+  double attached_min_road_flow_px = 8.0;
+  double attached_max_flow_fraction = 0.1;
   // Ground bound only this far below the horizon, pixels (near it the road's flow is tiny).
   double ground_min_below_horizon_px = 12.0;
   // Object depth: a point seen above a road track (within object_depth_band_px columns,
@@ -63,6 +72,9 @@ struct GeometricClassifierOptions {
   double object_depth_band_px = 12.0;
   double object_depth_margin = 0.3;
   double object_depth_road_tolerance = 0.15;
+  // ... and only for points that, at the road point's depth, are at most this high above the
+  // road (metres): higher up is what overhangs the road (trees, gantries), not what stands on it.
+  double object_depth_max_height_m = 4.0;
   // Road region for the scale: within this lateral offset and distance range of the road
   // ahead, metres (with a nominal 1.5 m camera height when the height is unknown).
   double road_max_lateral_m = 5.0;
@@ -132,13 +144,23 @@ struct GeometricClassifierOptions {
   void Check() const;
 };
 
+// A group of moving tracks that the mask counts as one object (see mask_min_tracks).
+struct TrackGroup {
+  cv::Rect box;                 // bounding box of the tracks' end points, pixels
+  Eigen::Vector2d median_flow;  // component-wise median flow of the tracks, pixels per frame
+  int num_tracks = 0;
+};
+
 // Diagnostics of one frame.
 struct GeometricReport {
   EgoMotion ego;
   int num_road_vectors = 0;
   std::optional<double> measured_step_per_height;  // this frame's raw scale measurement
   std::vector<double> z;                           // per-vector evidence score
-  ClassifierTimings timings;                       // where Classify spent its time
+  // Moving-track groups of at least mask_min_tracks tracks (from the labels alone: the same
+  // with and without dense masks).
+  std::vector<TrackGroup> track_groups;
+  ClassifierTimings timings;  // where Classify spent its time
 };
 
 class GeometricClassifier {

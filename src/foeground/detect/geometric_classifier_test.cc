@@ -15,7 +15,8 @@ namespace {
 struct World {
   Camera camera;
   double height = 1.5, fps = 20.0, speed_kmh = 40.0, yaw_rate = 0.0;
-  enum Kind { kRoad, kParked, kLead, kPedestrian, kOncoming };
+  enum Kind { kRoad, kParked, kLead, kPedestrian, kOncoming, kCanopy, kAttached };
+  static constexpr int kNumKinds = 7;
   struct Point {
     Eigen::Vector3d X;  // world position at frame 0
     Kind kind;
@@ -24,7 +25,10 @@ struct World {
 
   // with_oncoming: also an oncoming car in the other lane, its front face 30 m ahead at frame 0,
   // driving toward us as fast as we drive.
-  explicit World(bool with_oncoming = false) {
+  // with_canopy: a static tree canopy 4.5..6 m above the road ahead (18..26 m), overhanging it;
+  // with_attached: points fixed to the camera (a reflection in the windshield) 3 m ahead,
+  // 0.4..0.6 m below it. Both are added after the others, from their own random stream.
+  explicit World(bool with_oncoming = false, bool with_canopy = false, bool with_attached = false) {
     camera.width = 1280;
     camera.height = 720;
     camera.K << 900, 0, 640, 0, 900, 380, 0, 0, 1;
@@ -48,6 +52,14 @@ struct World {
     }
     for (int i = 0; with_oncoming && i < 60; ++i) {
       points.push_back({{-3.2 + 1.8 * u(rng), height - 0.3 - 1.1 * u(rng), 30.0}, kOncoming});
+    }
+    std::mt19937 rng2(5);
+    for (int i = 0; with_canopy && i < 80; ++i) {
+      points.push_back(
+          {{-4.0 + 6.0 * u(rng2), height - 4.5 - 1.5 * u(rng2), 18.0 + 8.0 * u(rng2)}, kCanopy});
+    }
+    for (int i = 0; with_attached && i < 30; ++i) {
+      points.push_back({{-1.0 + 2.0 * u(rng2), 0.4 + 0.2 * u(rng2), 3.0}, kAttached});
     }
   }
 
@@ -73,6 +85,12 @@ struct World {
         return p.X + Eigen::Vector3d(-1.5 / fps * t, 0, 0);
       case kOncoming:
         return p.X - Eigen::Vector3d(0, 0, Step() * t);
+      case kAttached: {  // X is in the camera frame
+        Eigen::Vector3d c;
+        Eigen::Matrix3d R_cw;
+        Pose(t, &c, &R_cw);
+        return c + R_cw.transpose() * p.X;
+      }
       default:
         return p.X;
     }
@@ -109,7 +127,7 @@ struct World {
 };
 
 struct Tally {
-  int n[5] = {0, 0, 0, 0, 0}, moving[5] = {0, 0, 0, 0, 0};
+  int n[World::kNumKinds] = {}, moving[World::kNumKinds] = {}, outlier[World::kNumKinds] = {};
   double Fraction(World::Kind k) const { return n[k] ? static_cast<double>(moving[k]) / n[k] : -1; }
 };
 
@@ -118,6 +136,7 @@ Tally Count(const FrameResult& r, const std::vector<World::Kind>& kinds) {
   for (size_t i = 0; i < kinds.size(); ++i) {
     ++t.n[kinds[i]];
     t.moving[kinds[i]] += r.labels[i] == VectorLabel::kMoving;
+    t.outlier[kinds[i]] += r.labels[i] == VectorLabel::kOutlier;
   }
   return t;
 }
@@ -150,7 +169,7 @@ void RunAndCheck(const World& w) {
   // Crossing: flow off the radial lines, except along the horizon row where crossing motion is
   // itself radial.
   const double horizon = r.foe->y();
-  int low[5] = {0, 0, 0, 0, 0}, low_moving[5] = {0, 0, 0, 0, 0};
+  int low[World::kNumKinds] = {}, low_moving[World::kNumKinds] = {};
   for (size_t i = 0; i < kinds.size(); ++i) {
     if (r.vectors[i].p0.y() < horizon + 60.0) continue;
     ++low[kinds[i]];
@@ -212,6 +231,62 @@ TEST(GeometricClassifier, OncomingCarIsCaughtByObjectDepth) {
   std::mt19937 rng_off(11);
   for (int t = 1; t <= 8; ++t) r = c_off.Classify(t, w.Vectors(t, &kinds, &rng_off), {}, {});
   EXPECT_LT(Count(r, kinds).Fraction(World::kOncoming), 0.2);
+}
+
+// A canopy overhanging the road is seen above road points that are far behind it: a static
+// point "standing" there would flow slower than the road point, the canopy flows several times
+// faster. At the road point's depth it would be 15+ m above the road: no vehicle, so the
+// object-depth test must leave it alone (object_depth_max_height_m), and with the height cap
+// lifted it would flag it.
+TEST(GeometricClassifier, OverhangingCanopyIsNotAnOncomingObject) {
+  World w(/*with_oncoming=*/true, /*with_canopy=*/true);
+  for (const bool capped : {true, false}) {
+    GeometricClassifierOptions o = SparseOnly();
+    if (!capped) o.object_depth_max_height_m = 1e9;
+    GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, o);
+    std::mt19937 rng(12);
+    std::vector<World::Kind> kinds;
+    FrameResult r;
+    for (int t = 1; t <= 8; ++t) r = c.Classify(t, w.Vectors(t, &kinds, &rng), {}, {});
+    ASSERT_TRUE(r.foe.has_value()) << r.note;
+    const Tally tally = Count(r, kinds);
+    ASSERT_GT(tally.n[World::kCanopy], 40);
+    if (capped) {
+      EXPECT_LT(tally.Fraction(World::kCanopy), 0.05);
+      EXPECT_GT(tally.Fraction(World::kOncoming), 0.8);  // the car still is one
+    } else {
+      EXPECT_GT(tally.Fraction(World::kCanopy), 0.5);
+    }
+  }
+}
+
+// Points fixed to the camera (a windshield reflection) have zero flow where the road streams
+// past at ~9 px per frame (40 km/h, 150 px below the horizon): outliers, not the "slower than
+// the road" movers the ground bound alone would make of them.
+TEST(GeometricClassifier, CameraFixedPointsAreOutliersNotMovers) {
+  World w(/*with_oncoming=*/false, /*with_canopy=*/false, /*with_attached=*/true);
+  for (const bool rule : {true, false}) {
+    GeometricClassifierOptions o = SparseOnly();
+    if (!rule) o.attached_min_road_flow_px = 1e9;
+    GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, o);
+    std::mt19937 rng(13);
+    std::vector<World::Kind> kinds;
+    FrameResult r;
+    for (int t = 1; t <= 8; ++t) r = c.Classify(t, w.Vectors(t, &kinds, &rng), {}, {});
+    ASSERT_TRUE(r.speed_kmh.has_value()) << r.note;
+    EXPECT_NEAR(*r.speed_kmh, w.speed_kmh, 0.03 * w.speed_kmh);
+    const Tally tally = Count(r, kinds);
+    ASSERT_EQ(tally.n[World::kAttached], 30);
+    if (rule) {
+      EXPECT_EQ(tally.moving[World::kAttached], 0);
+      // Outliers, but for the odd one near the FOE's column where the road there flows less
+      // than attached_min_road_flow_px (still not moving: the ground bound forgives it too).
+      EXPECT_GE(tally.outlier[World::kAttached], 27);
+      EXPECT_GT(tally.Fraction(World::kLead), 0.25);  // the lead car is not one of them
+    } else {
+      EXPECT_GT(tally.Fraction(World::kAttached), 0.9);
+    }
+  }
 }
 
 TEST(GeometricClassifier, StoppedVehicleUsesStaticCameraLogic) {

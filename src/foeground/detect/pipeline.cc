@@ -1,6 +1,8 @@
 #include "foeground/detect/pipeline.h"
 
+#include <algorithm>
 #include <stdexcept>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
@@ -28,6 +30,12 @@ void PipelineOptions::Check() const {
   tracker.Check();
   if (mode == DetectionMode::kPaper) paper.Check();
   if (mode == DetectionMode::kGeometric) geometric.Check();
+  if (attention_margin_px < 0) {
+    throw std::invalid_argument("attention_margin_px: must be >= 0");
+  }
+  if (!(moving_min_corner_ratio >= 0.0 && moving_min_corner_ratio <= 1.0)) {
+    throw std::invalid_argument("moving_min_corner_ratio: must be in [0, 1]");
+  }
 }
 
 namespace {
@@ -46,6 +54,23 @@ FeatureTrackerOptions TrackerOptionsFor(const PipelineOptions& options) {
 }
 
 }  // namespace
+
+std::vector<PriorityRegion> Pipeline::AttentionRegions(
+    const std::vector<TrackGroup>& groups) const {
+  std::vector<PriorityRegion> regions;
+  const int m = options_.attention_margin_px;
+  for (const TrackGroup& g : groups) {
+    PriorityRegion region;
+    region.box = cv::Rect(g.box.x - m, g.box.y - m, g.box.width + 2 * m, g.box.height + 2 * m);
+    region.has_velocity = g.median_flow.allFinite();
+    if (region.has_velocity) {
+      region.velocity = {static_cast<float>(g.median_flow.x()),
+                         static_cast<float>(g.median_flow.y())};
+    }
+    regions.push_back(region);
+  }
+  return regions;
+}
 
 Pipeline::Pipeline(const Camera& camera, std::optional<double> camera_height_m,
                    std::optional<double> fps, cv::Size image_size, const PipelineOptions& options,
@@ -107,6 +132,11 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings) {
     GeometricReport report;
     result = geometric_->Classify(frame_index_, vectors, prev_gray_, gray_, &report);
     classifier = report.timings;
+    // Feedback to the tracker from the labels only (the track groups), so that dense masks on
+    // or off give the same tracks and labels.
+    if (options_.attention) tracker_.SetPriorityRegions(AttentionRegions(report.track_groups));
+    tracker_.set_min_corner_ratio(result.stationary ? options_.tracker.min_corner_ratio
+                                                    : options_.moving_min_corner_ratio);
   }
   if (timings) {
     const FeatureTrackerTimings& tracker = tracker_.last_timings();

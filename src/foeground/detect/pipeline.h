@@ -3,6 +3,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -29,6 +30,19 @@ struct PipelineOptions {
   FeatureTrackerOptions tracker;
   PaperClassifierOptions paper;
   GeometricClassifierOptions geometric;
+  // Geometric mode: the tracker detects features densely (FeatureTrackerOptions.priority_*)
+  // in the boxes of the last frame's moving-track groups, grown by attention_margin_px on each side
+  // (pixels, >= 0), so that a moving object's outline and body are covered by tracks.
+  bool attention = true;
+  int attention_margin_px = 8;
+  // Geometric mode: the tracker's min_corner_ratio while the camera translates (0..1). Edge-like
+  // tracks slide along the edge (aperture) and the static world's then read as moving: a pole
+  // near the camera, a lane marking. When the camera stands still the static world's edges do
+  // not move, and an object's edges still show its motion across them: then the tracker keeps
+  // tracker.min_corner_ratio. Measured on the 9 synthetic scenarios (with attention): 0.025
+  // raised the mean mask F-measure from 0.487 to 0.527, 0.05 to 0.522 (and cost stop-and-go 0.1
+  // when applied while stopped too).
+  double moving_min_corner_ratio = 0.025;
 
   void Check() const;
 };
@@ -52,6 +66,10 @@ class Pipeline {
   int next_frame_index() const { return frame_index_; }
 
  private:
+  // The last frame's moving-track groups as the tracker's priority regions
+  // (PipelineOptions.attention).
+  std::vector<PriorityRegion> AttentionRegions(const std::vector<TrackGroup>& groups) const;
+
   PipelineOptions options_;
   cv::Size size_;
   FeatureTracker tracker_;

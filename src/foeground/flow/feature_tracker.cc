@@ -13,6 +13,33 @@
 
 namespace foeground {
 
+namespace {
+// Smaller over larger eigenvalue of the gradient structure tensor in the (2r+1)^2 window
+// around p (clipped to the image), from the pyramid's Scharr derivative image (CV_16SC2, level
+// 0 of a pyramid built with derivatives). 1 = isotropic corner,
+// 0 = a straight edge (the aperture problem: the flow along it is not measured).
+double CornerRatio(const cv::Mat& deriv, const cv::Point2f& p, int r) {
+  const int cx = cvRound(p.x), cy = cvRound(p.y);
+  const int x0 = std::max(0, cx - r), x1 = std::min(deriv.cols - 1, cx + r);
+  const int y0 = std::max(0, cy - r), y1 = std::min(deriv.rows - 1, cy + r);
+  double a = 0.0, b = 0.0, c = 0.0;
+  for (int y = y0; y <= y1; ++y) {
+    const cv::Vec2s* d = deriv.ptr<cv::Vec2s>(y);
+    for (int x = x0; x <= x1; ++x) {
+      const double gx = d[x][0], gy = d[x][1];
+      a += gx * gx;
+      b += gx * gy;
+      c += gy * gy;
+    }
+  }
+  const double tr = a + c;
+  if (!(tr > 0.0)) return 0.0;
+  const double disc = std::sqrt(std::max(0.0, 0.25 * (a - c) * (a - c) + b * b));
+  const double l1 = 0.5 * tr + disc, l2 = 0.5 * tr - disc;
+  return l2 / l1;
+}
+}  // namespace
+
 void FeatureTrackerOptions::Check() const {
   auto fail = [](const char* field, const char* why) {
     throw std::invalid_argument(std::string("FeatureTrackerOptions.") + field + " " + why);
@@ -37,6 +64,14 @@ void FeatureTrackerOptions::Check() const {
   if (!(max_forward_backward_px > 0.0)) fail("max_forward_backward_px", "must be > 0");
   if (!(max_patch_error > 0.0)) fail("max_patch_error", "must be > 0");
   if (border_px < 0) fail("border_px", "must be >= 0");
+  if (!(min_corner_ratio >= 0.0 && min_corner_ratio <= 1.0)) {
+    fail("min_corner_ratio", "must be in [0, 1]");
+  }
+  if (priority_max_features < 0) fail("priority_max_features", "must be >= 0");
+  if (!(priority_min_distance_px > 0.0)) fail("priority_min_distance_px", "must be > 0");
+  if (!(priority_max_area_fraction >= 0.0 && priority_max_area_fraction <= 1.0)) {
+    fail("priority_max_area_fraction", "must be in [0, 1]");
+  }
 }
 
 FeatureTracker::FeatureTracker(const FeatureTrackerOptions& options, cv::Mat ignore_mask)
@@ -55,6 +90,7 @@ void FeatureTracker::Reset() {
   ids_.clear();
   velocities_.clear();
   vectors_.clear();
+  priority_.clear();
   size_ = cv::Size();
 }
 
@@ -125,6 +161,12 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
       const cv::Point2f fb = backward_[k] - points_[i];
       if (!(fb.dot(fb) <= max_fb2)) continue;  // also rejects NaN
       const cv::Point2f& q = forward_[i];
+      // An edge-like window measures only the flow across the edge; along it LK slides, and
+      // the slid track reads as off-radial or slower than the road.
+      if (options_.min_corner_ratio > 0.0 &&
+          CornerRatio(pyramid_[1], q, window.width / 2) < options_.min_corner_ratio) {
+        continue;
+      }
       FlowVector v;
       v.track_id = ids_[i];
       v.p0 = {points_[i].x, points_[i].y};
@@ -159,21 +201,23 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
     const int cy = std::clamp(static_cast<int>(p.y) / cell_h, 0, rows - 1);
     ++cell_count_[cy * cols + cx];
   }
+  const size_t num_old = points_.size();
+  seeded_.clear();
+  // Priority regions first, so that the grid's wider spacing is kept around what they add.
+  // Their features do not count toward the cells' shares: the background around an object
+  // keeps its usual coverage (the road scale and the ego-motion rest on it).
+  DetectPriority(gray);
+  priority_.clear();
   bool any = false;
   for (int c : cell_count_) any = any || c < min_live;
-  if (!any) return;
-  const size_t num_old = points_.size();
+  if (!any) {
+    SeedVelocities(num_old, num_old, cell_w, cell_h);
+    return;
+  }
 
   // Occupancy: where a new feature may go (not near a live track, not ignored, not at the border).
-  occupancy_.create(size_, CV_8UC1);
-  occupancy_.setTo(0);
-  const int b = options_.border_px;
-  if (size_.width > 2 * b && size_.height > 2 * b) {
-    occupancy_(cv::Rect(b, b, size_.width - 2 * b, size_.height - 2 * b)).setTo(255);
-  }
-  if (!ignore_mask_.empty()) occupancy_.setTo(0, ignore_mask_);
   const int radius = static_cast<int>(std::ceil(options_.min_distance_px));
-  for (const cv::Point2f& p : points_) cv::circle(occupancy_, p, radius, 0, -1);
+  ResetOccupancy(radius);
 
   const bool shi_tomasi = options_.detector == FeatureTrackerOptions::Detector::kShiTomasi;
   for (int cy = 0; cy < rows; ++cy) {
@@ -187,27 +231,7 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
       const int want = share - have;
       corners_.clear();
       if (shi_tomasi) {
-        // The cell's own minimum-eigenvalue image, computed once and used both for the
-        // selection (what goodFeaturesToTrack computed inside) and for the absolute floor (a
-        // second cornerMinEigenVal before). Per cell, not once per frame: at a cell edge the
-        // box filter reflects the gradient products at the cell, so a whole-frame image
-        // differs within block_size / 2 of the edges and would pick other corners there.
-        cv::cornerMinEigenVal(gray(cell), eig_, options_.block_size, 3);
-        const cv::Mat& eig = eig_;
-        SelectGoodFeatures(eig, mask, want, options_.quality_level, options_.min_distance_px,
-                           &select_scratch_, &corners_);
-        if (options_.min_eigenvalue > 0.0) {
-          // The quality threshold is relative to the best corner of the cell: in a uniform
-          // cell the "best" corner is noise. Enforce an absolute floor (after the selection,
-          // as goodFeaturesToTrack + a floor did: a weak pick still blocks its neighbours).
-          corners_.erase(std::remove_if(corners_.begin(), corners_.end(),
-                                        [&](const cv::Point2f& p) {
-                                          return eig.at<float>(static_cast<int>(p.y),
-                                                               static_cast<int>(p.x)) <
-                                                 options_.min_eigenvalue;
-                                        }),
-                         corners_.end());
-        }
+        DetectShiTomasi(gray, cell, want, options_.min_distance_px);
       } else {
         keypoints_.clear();
         cv::FAST(gray(cell), keypoints_, options_.fast_threshold, true);
@@ -223,14 +247,101 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
           cv::circle(mask, ip, radius, 0, -1);  // keep min_distance among FAST picks
         }
       }
-      for (const cv::Point2f& c : corners_) {
-        points_.emplace_back(c.x + cell.x, c.y + cell.y);
-        ids_.push_back(next_id_++);
-        velocities_.emplace_back(0.0f, 0.0f);
-      }
+      for (const cv::Point2f& c : corners_) AddFeature(c + cv::Point2f(cell.tl()));
     }
   }
-  SeedVelocities(num_old, cell_w, cell_h);
+  SeedVelocities(num_old, num_old, cell_w, cell_h);
+}
+
+void FeatureTracker::ResetOccupancy(int radius) {
+  occupancy_.create(size_, CV_8UC1);
+  occupancy_.setTo(0);
+  const int b = options_.border_px;
+  if (size_.width > 2 * b && size_.height > 2 * b) {
+    occupancy_(cv::Rect(b, b, size_.width - 2 * b, size_.height - 2 * b)).setTo(255);
+  }
+  if (!ignore_mask_.empty()) occupancy_.setTo(0, ignore_mask_);
+  for (const cv::Point2f& p : points_) cv::circle(occupancy_, p, radius, 0, -1);
+}
+
+void FeatureTracker::AddFeature(const cv::Point2f& p) {
+  points_.push_back(p);
+  ids_.push_back(next_id_++);
+  velocities_.emplace_back(0.0f, 0.0f);
+  seeded_.push_back(0);
+}
+
+void FeatureTracker::DetectShiTomasi(const cv::Mat& gray, const cv::Rect& roi, int want,
+                                     double min_distance) {
+  // The region's own minimum-eigenvalue image, computed once and used both for the selection
+  // (what goodFeaturesToTrack computed inside) and for the absolute floor (a second
+  // cornerMinEigenVal before). Per region, not once per frame: at a region's edge the box
+  // filter reflects the gradient products at the edge, so a whole-frame image differs within
+  // block_size / 2 of the edges and would pick other corners there.
+  cv::cornerMinEigenVal(gray(roi), eig_, options_.block_size, 3);
+  const cv::Mat& eig = eig_;
+  SelectGoodFeatures(eig, occupancy_(roi), want, options_.quality_level, min_distance,
+                     &select_scratch_, &corners_);
+  if (options_.min_eigenvalue > 0.0) {
+    // The quality threshold is relative to the best corner of the region: in a uniform one
+    // the "best" corner is noise. Enforce an absolute floor (after the selection, as
+    // goodFeaturesToTrack + a floor did: a weak pick still blocks its neighbours).
+    corners_.erase(std::remove_if(corners_.begin(), corners_.end(),
+                                  [&](const cv::Point2f& p) {
+                                    return eig.at<float>(static_cast<int>(p.y),
+                                                         static_cast<int>(p.x)) <
+                                           options_.min_eigenvalue;
+                                  }),
+                   corners_.end());
+  }
+}
+
+size_t FeatureTracker::DetectPriority(const cv::Mat& gray) {
+  if (priority_.empty() || options_.priority_max_features <= 0) return 0;
+  const size_t before = points_.size();
+  const cv::Rect frame(0, 0, size_.width, size_.height);
+  const double max_area = options_.priority_max_area_fraction * size_.area();
+  ResetOccupancy(static_cast<int>(std::ceil(options_.priority_min_distance_px)));
+  for (const PriorityRegion& region : priority_) {
+    const cv::Rect roi = region.box & frame;
+    if (roi.width < 3 || roi.height < 3 || roi.area() > max_area) continue;
+    int have = 0;
+    for (size_t i = 0; i < points_.size(); ++i) have += roi.contains(points_[i]);
+    const int want = options_.priority_max_features - have;
+    if (want <= 0) continue;
+    corners_.clear();
+    if (options_.detector == FeatureTrackerOptions::Detector::kShiTomasi) {
+      DetectShiTomasi(gray, roi, want, options_.priority_min_distance_px);
+    } else {
+      keypoints_.clear();
+      cv::FAST(gray(roi), keypoints_, options_.fast_threshold, true);
+      std::sort(
+          keypoints_.begin(), keypoints_.end(),
+          [](const cv::KeyPoint& a, const cv::KeyPoint& c) { return a.response > c.response; });
+      const cv::Mat mask = occupancy_(roi);
+      const int r = static_cast<int>(std::ceil(options_.priority_min_distance_px));
+      for (const cv::KeyPoint& k : keypoints_) {
+        if (static_cast<int>(corners_.size()) >= want) break;
+        const cv::Point ip(cvRound(k.pt.x), cvRound(k.pt.y));
+        if (ip.x < 0 || ip.y < 0 || ip.x >= mask.cols || ip.y >= mask.rows) continue;
+        if (!mask.at<unsigned char>(ip)) continue;
+        corners_.push_back(k.pt);
+        cv::circle(mask, ip, r, 0, -1);
+      }
+    }
+    const int r = static_cast<int>(std::ceil(options_.priority_min_distance_px));
+    for (const cv::Point2f& c : corners_) {
+      const cv::Point2f p = c + cv::Point2f(roi.tl());
+      AddFeature(p);
+      if (region.has_velocity) {
+        velocities_.back() = region.velocity;
+        seeded_.back() = 1;
+      }
+      // Overlapping regions: keep the spacing across them too.
+      cv::circle(occupancy_, p, r, 0, -1);
+    }
+  }
+  return points_.size() - before;
 }
 
 // A new feature has no velocity of its own; starting its first LK from zero fails where the flow
@@ -239,8 +350,8 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
 // backwards and read as movers). Its neighbours moved last frame: the component-wise median of
 // the live tracks' velocities in its grid cell (or the 3x3 cells around it when the cell has
 // fewer than three) is a far better start. Zero remains where no live track is near.
-void FeatureTracker::SeedVelocities(size_t num_old, int cell_w, int cell_h) {
-  if (num_old == 0 || num_old == points_.size()) return;
+void FeatureTracker::SeedVelocities(size_t num_old, size_t first, int cell_w, int cell_h) {
+  if (num_old == 0 || first >= points_.size()) return;
   const int cols = options_.grid_cols, rows = options_.grid_rows;
   cell_members_.assign(cols * rows, {});
   auto cell_of = [&](const cv::Point2f& p) {
@@ -258,7 +369,8 @@ void FeatureTracker::SeedVelocities(size_t num_old, int cell_w, int cell_h) {
     std::nth_element(v->begin(), mid, v->end());
     return *mid;
   };
-  for (size_t j = num_old; j < points_.size(); ++j) {
+  for (size_t j = first; j < points_.size(); ++j) {
+    if (seeded_[j - num_old]) continue;
     const auto [cx, cy] = cell_of(points_[j]);
     vx.clear();
     vy.clear();

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -52,6 +53,17 @@ struct FeatureTrackerOptions {
   // (OpenCV's LK error, 8-bit levels). Catches consistent-but-wrong matches that the
   // forward-backward test lets through (e.g. repeated texture). > 0.
   double max_patch_error = 20.0;
+  // Tracks whose LK window at the new position is edge-like (smaller / larger eigenvalue of the
+  // gradient structure tensor below this, 0..1; 0 = off) are dropped: along an edge LK has
+  // nothing to measure and the track slides (the aperture problem).
+  double min_corner_ratio = 0.0;
+  // Priority regions (see FeatureTracker::SetPriorityRegions): inside each, features are topped
+  // up every frame to priority_max_features, at least priority_min_distance_px apart (pixels,
+  // > 0). 0 = priority regions are ignored. A region larger than priority_max_area_fraction
+  // of the image is ignored too (a runaway mask is not an object worth the features).
+  int priority_max_features = 40;
+  double priority_min_distance_px = 5.0;
+  double priority_max_area_fraction = 0.25;
   // Features closer than this to the image border are not detected or kept, pixels. >= 0.
   int border_px = 8;
 
@@ -82,6 +94,17 @@ void SelectGoodFeatures(const cv::Mat& eig, const cv::Mat& mask, int max_corners
                         double quality_level, double min_distance, GoodFeaturesScratch* scratch,
                         std::vector<cv::Point2f>* corners);
 
+// Where to detect features densely (FeatureTracker::SetPriorityRegions).
+struct PriorityRegion {
+  cv::Rect box;  // pixels
+  // The region's own image motion per frame, if known (e.g. the median flow of an object's
+  // moving tracks): the first LK guess of its new features. Without it they are seeded like
+  // any new feature, from the live tracks around them, which on a moving object are mostly
+  // the background's.
+  bool has_velocity = false;
+  cv::Point2f velocity{0.0f, 0.0f};
+};
+
 // Where the last Track() call spent its time, milliseconds (steady clock).
 struct FeatureTrackerTimings {
   // Image pyramid of the new frame (cv::buildOpticalFlowPyramid).
@@ -106,6 +129,18 @@ class FeatureTracker {
   // previous one restarts tracking.
   const std::vector<FlowVector>& Track(const cv::Mat& gray);
 
+  // Regions (pixels of the frames) where the next Track() call detects features densely, e.g.
+  // the boxes of the objects found in the last frame: a car's textureless body gets a handful
+  // of grid features, too few to outline it or to out-vote a slipping track. Cleared by each
+  // Track() call and by Reset().
+  void SetPriorityRegions(std::vector<PriorityRegion> regions) { priority_ = std::move(regions); }
+
+  // Changes FeatureTrackerOptions.min_corner_ratio from the next Track() call on (0..1; the
+  // value is clamped).
+  void set_min_corner_ratio(double ratio) {
+    options_.min_corner_ratio = std::clamp(ratio, 0.0, 1.0);
+  }
+
   void Reset();
   int num_live_tracks() const { return static_cast<int>(points_.size()); }
   // Stage times of the last Track() call (always measured: three clock reads per frame).
@@ -113,8 +148,20 @@ class FeatureTracker {
 
  private:
   void Detect(const cv::Mat& gray);
+  // Occupancy image: 255 where a new feature may go (inside the border, outside the ignore
+  // mask, farther than `radius` from every live track).
+  void ResetOccupancy(int radius);
+  // Appends a new feature (no velocity yet, not seeded).
+  void AddFeature(const cv::Point2f& p);
+  // Tops up the priority regions; returns how many features it added.
+  size_t DetectPriority(const cv::Mat& gray);
+  // Shi-Tomasi corners of gray(roi) where occupancy_(roi) is set, at most `want`, into corners_
+  // (roi coordinates).
+  void DetectShiTomasi(const cv::Mat& gray, const cv::Rect& roi, int want, double min_distance);
   // Initial LK guesses for the features appended after index num_old (see the .cc).
-  void SeedVelocities(size_t num_old, int cell_w, int cell_h);
+  // Seeds the features in [first, points_.size()) whose seeded_ flag is 0; num_old = number of
+  // live tracks (the neighbours to take velocities from).
+  void SeedVelocities(size_t num_old, size_t first, int cell_w, int cell_h);
 
   FeatureTrackerOptions options_;
   cv::Mat ignore_mask_;
@@ -123,6 +170,7 @@ class FeatureTracker {
   std::vector<cv::Point2f> points_;      // live tracks' positions in the last frame
   std::vector<std::int64_t> ids_;        // their ids
   std::vector<cv::Point2f> velocities_;  // their last displacement (LK initial guess)
+  std::vector<unsigned char> seeded_;    // new features: 1 = velocity already set
   std::int64_t next_id_ = 0;
   std::vector<FlowVector> vectors_;
   // Scratch buffers reused across frames.
@@ -140,6 +188,7 @@ class FeatureTracker {
   std::vector<cv::Point2f> corners_;
   std::vector<cv::KeyPoint> keypoints_;
   FeatureTrackerTimings timings_;
+  std::vector<PriorityRegion> priority_;
 };
 
 }  // namespace foeground

@@ -105,6 +105,121 @@ TEST(FeatureTracker, ForwardBackwardRejectsUntrackable) {
   EXPECT_LT(v.size(), 30u);
 }
 
+TEST(FeatureTracker, PriorityRegionIsFilledDenselyOnce) {
+  const cv::Mat a = Texture(640, 360, 6);
+  const cv::Rect box(300, 150, 60, 50);
+  auto inside = [&](const std::vector<FlowVector>& v, std::vector<Eigen::Vector2d>* pts) {
+    int n = 0;
+    for (const FlowVector& f : v) {
+      if (box.contains(cv::Point(static_cast<int>(f.p1.x()), static_cast<int>(f.p1.y())))) {
+        ++n;
+        if (pts) pts->push_back(f.p1);
+      }
+    }
+    return n;
+  };
+  FeatureTrackerOptions o;
+  FeatureTracker plain(o), focused(o);
+  plain.Track(a);
+  focused.Track(a);
+  const int before = inside(plain.Track(Shift(a, 1.0, 0.0)), nullptr);
+  focused.Track(Shift(a, 1.0, 0.0));
+  focused.SetPriorityRegions({PriorityRegion{box}});
+  focused.Track(Shift(a, 2.0, 0.0));  // detects in the box
+  std::vector<Eigen::Vector2d> pts;
+  const int after = inside(focused.Track(Shift(a, 3.0, 0.0)), &pts);
+  // The grid gives a 60x50 box about 19 features (1500 over 640x360, 10 px apart); the
+  // priority pass tops it up to priority_max_features (a smooth texture has corners enough),
+  // minus those the 1 px shifts carried out of the box.
+  EXPECT_LE(before, 25);
+  EXPECT_GE(after, o.priority_max_features - 8);
+  EXPECT_LE(after, o.priority_max_features + 2);
+  for (size_t i = 0; i < pts.size(); ++i) {
+    for (size_t j = i + 1; j < pts.size(); ++j) {
+      EXPECT_GE((pts[i] - pts[j]).norm(), o.priority_min_distance_px - 0.5);
+    }
+  }
+  // Regions are one-shot: without a new call nothing more is added (but the grid's own top-up).
+  const int later = inside(focused.Track(Shift(a, 3.0, 0.0)), nullptr);
+  EXPECT_LE(later, after + 3);
+  // A region larger than priority_max_area_fraction of the image is ignored.
+  FeatureTracker huge(o);
+  huge.Track(a);
+  huge.SetPriorityRegions({PriorityRegion{cv::Rect(0, 0, 640, 360)}});
+  huge.Track(Shift(a, 1.0, 0.0));
+  EXPECT_LE(huge.num_live_tracks(), o.max_features + 50);
+}
+
+// A new feature in a priority region starts LK from the region's velocity: an object that
+// moves 14 px per frame over a background that moves 0 is tracked from its first frame on,
+// where a start at the background's velocity (zero) would have to find 14 px alone.
+TEST(FeatureTracker, PriorityRegionVelocitySeedsNewFeatures) {
+  const cv::Mat bg = Texture(640, 360, 7);
+  const cv::Mat obj = Texture(80, 80, 8);
+  auto frame = [&](int x) {
+    cv::Mat f = bg.clone();
+    obj.copyTo(f(cv::Rect(x, 140, 80, 80)));
+    return f;
+  };
+  FeatureTrackerOptions o;
+  o.max_features = 150;  // about one grid feature per cell: the object's come from the region
+  o.lk_levels = 0;       // no pyramid: LK alone converges only within about its window's reach
+  o.lk_window_px = 9;
+  for (const bool seed : {false, true}) {
+    FeatureTracker tracker(o);
+    tracker.Track(frame(100));
+    PriorityRegion region{cv::Rect(100, 140, 80, 80)};
+    region.has_velocity = seed;
+    region.velocity = {14.0f, 0.0f};
+    tracker.SetPriorityRegions({region});
+    tracker.Track(frame(100));  // detects in the object (no motion in this pair)
+    int on_object = 0, right = 0;
+    for (const FlowVector& f : tracker.Track(frame(114))) {
+      if (f.p0.x() < 110 || f.p0.x() > 170 || f.p0.y() < 150 || f.p0.y() > 210) continue;
+      ++on_object;
+      right += std::abs(f.p1.x() - f.p0.x() - 14.0) < 0.2;
+    }
+    if (seed) {
+      EXPECT_GE(right, 20) << "of " << on_object;
+    } else {
+      EXPECT_LE(right, 10) << "of " << on_object;
+    }
+  }
+}
+
+// An edge-like window is dropped when min_corner_ratio asks for it; corners stay.
+TEST(FeatureTracker, MinCornerRatioDropsEdgeTracks) {
+  // Left half: a vertical step edge (x = 160) with a faint texture; right half: texture.
+  cv::Mat a = Texture(640, 360, 9);
+  cv::Mat faint;
+  a(cv::Rect(0, 0, 320, 360)).convertTo(faint, CV_8U, 0.04);
+  cv::Mat left = a(cv::Rect(0, 0, 320, 360));
+  left.setTo(40);
+  left(cv::Rect(160, 0, 160, 360)).setTo(200);
+  cv::GaussianBlur(left, left, cv::Size(0, 0), 1.5);
+  left += faint;
+  FeatureTrackerOptions o;
+  o.min_eigenvalue = 0.0;  // let the detector pick points on the edge
+  o.quality_level = 1e-4;
+  auto count_edge = [&](double ratio) {
+    FeatureTrackerOptions oo = o;
+    oo.min_corner_ratio = ratio;
+    FeatureTracker tracker(oo);
+    tracker.Track(a);
+    int edge = 0, texture = 0;
+    for (const FlowVector& f : tracker.Track(Shift(a, 0.0, 2.0))) {
+      if (std::abs(f.p1.x() - 160.0) <= 3.0) ++edge;
+      if (f.p1.x() > 340) ++texture;
+    }
+    return std::make_pair(edge, texture);
+  };
+  const auto [edge_off, texture_off] = count_edge(0.0);
+  const auto [edge_on, texture_on] = count_edge(0.05);
+  EXPECT_GT(edge_off, 5);
+  EXPECT_EQ(edge_on, 0);
+  EXPECT_GT(texture_on, 0.95 * texture_off);
+}
+
 // The selection on a precomputed eigenvalue image is goodFeaturesToTrack's, corner for corner
 // and in the same order: on textures with ties (flat patches, clipped noise), with and without
 // masks, with minimum distances below 1, fractional and integer, and with corner limits.

@@ -1,0 +1,76 @@
+#include "foeground/detect/pipeline.h"
+
+#include <gtest/gtest.h>
+
+#include "foeground/synth/synth.h"
+
+namespace foeground {
+namespace {
+
+struct Coverage {
+  int tracks_on_objects = 0;  // flow vectors ending on a moving object, all frames
+  long true_positive = 0, predicted = 0, truth = 0;  // mask pixels
+  double F() const {
+    return predicted + truth > 0 ? 2.0 * true_positive / static_cast<double>(predicted + truth)
+                                 : 0.0;
+  }
+};
+
+Coverage RunPipeline(const synth::SynthSequence& seq, const PipelineOptions& options) {
+  Pipeline pipeline(seq.camera(), 1.5, 20.0, {seq.camera().width, seq.camera().height}, options);
+  Coverage c;
+  for (int f = 0; f < seq.size(); ++f) {
+    const synth::SynthFrame frame = seq.Render(f);
+    const FrameResult r = pipeline.Process(frame.image);
+    for (const FlowVector& v : r.vectors) {
+      const cv::Point p(cvRound(v.p1.x()), cvRound(v.p1.y()));
+      if (p.x >= 0 && p.y >= 0 && p.x < frame.object_ids.cols && p.y < frame.object_ids.rows &&
+          frame.object_ids.at<int>(p) > 0) {
+        ++c.tracks_on_objects;
+      }
+    }
+    if (f < 10) continue;  // evidence needs a few frames
+    const cv::Mat truth = frame.groundtruth == 255, pred = r.mask > 0;
+    const cv::Mat scored = frame.groundtruth != 170;  // the band around outlines is not scored
+    c.true_positive += cv::countNonZero(truth & pred & scored);
+    c.predicted += cv::countNonZero(pred & scored);
+    c.truth += cv::countNonZero(truth & scored);
+  }
+  return c;
+}
+
+// Attention: the tracker detects densely in the boxes of the last frame's moving-track groups.
+// On a rendered crossing sequence (pedestrians and a car, small in the image: the 16x9 grid puts
+// a handful of features on each) it must put far more tracks on the moving objects (measured:
+// 113 vs 21 vector ends) and not lower the mask F-measure (0.344 vs 0.336; at 960x540 over the
+// 9 scenarios attention raised the mean F from 0.472 to 0.487).
+TEST(Pipeline, AttentionPutsTracksOnMovingObjects) {
+  synth::SynthOptions so;
+  so.scenario = "crossing";
+  so.frames = 24;
+  so.width = 640;
+  so.height = 360;
+  const synth::SynthSequence seq(so);
+  PipelineOptions on;
+  PipelineOptions off = on;
+  off.attention = false;
+  const Coverage with = RunPipeline(seq, on), without = RunPipeline(seq, off);
+  EXPECT_GT(with.tracks_on_objects, 2 * without.tracks_on_objects)
+      << with.tracks_on_objects << " vs " << without.tracks_on_objects;
+  EXPECT_GE(with.F(), without.F() - 0.02) << with.F() << " vs " << without.F();
+}
+
+TEST(Pipeline, RejectsBadAttentionOptions) {
+  PipelineOptions o;
+  o.attention_margin_px = -1;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+  o = PipelineOptions();
+  o.moving_min_corner_ratio = 1.5;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+  o = PipelineOptions();
+  o.tracker.priority_min_distance_px = 0.0;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace foeground
