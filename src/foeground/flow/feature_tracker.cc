@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <stdexcept>
 
+#include <opencv2/core/utility.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
@@ -159,9 +160,19 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
     const int cy = std::clamp(static_cast<int>(p.y) / cell_h, 0, rows - 1);
     ++cell_count_[cy * cols + cx];
   }
-  bool any = false;
-  for (int c : cell_count_) any = any || c < min_live;
-  if (!any) return;
+  // The cells to top up, in raster order.
+  cell_jobs_.clear();
+  for (int cy = 0; cy < rows; ++cy) {
+    for (int cx = 0; cx < cols; ++cx) {
+      const int have = cell_count_[cy * cols + cx];
+      if (have >= min_live) continue;
+      const cv::Rect cell = cv::Rect(cx * cell_w, cy * cell_h, cell_w, cell_h) &
+                            cv::Rect(0, 0, size_.width, size_.height);
+      if (cell.width < 3 || cell.height < 3) continue;
+      cell_jobs_.push_back({cell, share - have});
+    }
+  }
+  if (cell_jobs_.empty()) return;
   const size_t num_old = points_.size();
 
   // Occupancy: where a new feature may go (not near a live track, not ignored, not at the border).
@@ -175,62 +186,80 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
   const int radius = static_cast<int>(std::ceil(options_.min_distance_px));
   for (const cv::Point2f& p : points_) cv::circle(occupancy_, p, radius, 0, -1);
 
-  const bool shi_tomasi = options_.detector == FeatureTrackerOptions::Detector::kShiTomasi;
-  for (int cy = 0; cy < rows; ++cy) {
-    for (int cx = 0; cx < cols; ++cx) {
-      const int have = cell_count_[cy * cols + cx];
-      if (have >= min_live) continue;
-      const cv::Rect cell = cv::Rect(cx * cell_w, cy * cell_h, cell_w, cell_h) &
-                            cv::Rect(0, 0, size_.width, size_.height);
-      if (cell.width < 3 || cell.height < 3) continue;
-      const cv::Mat mask = occupancy_(cell);
-      const int want = share - have;
-      corners_.clear();
-      if (shi_tomasi) {
-        // The cell's own minimum-eigenvalue image, computed once and used both for the
-        // selection (what goodFeaturesToTrack computed inside) and for the absolute floor (a
-        // second cornerMinEigenVal before). Per cell, not once per frame: at a cell edge the
-        // box filter reflects the gradient products at the cell, so a whole-frame image
-        // differs within block_size / 2 of the edges and would pick other corners there.
-        cv::cornerMinEigenVal(gray(cell), eig_, options_.block_size, 3);
-        const cv::Mat& eig = eig_;
-        SelectGoodFeatures(eig, mask, want, options_.quality_level, options_.min_distance_px,
-                           &select_scratch_, &corners_);
-        if (options_.min_eigenvalue > 0.0) {
-          // The quality threshold is relative to the best corner of the cell: in a uniform
-          // cell the "best" corner is noise. Enforce an absolute floor (after the selection,
-          // as goodFeaturesToTrack + a floor did: a weak pick still blocks its neighbours).
-          corners_.erase(std::remove_if(corners_.begin(), corners_.end(),
-                                        [&](const cv::Point2f& p) {
-                                          return eig.at<float>(static_cast<int>(p.y),
-                                                               static_cast<int>(p.x)) <
-                                                 options_.min_eigenvalue;
-                                        }),
-                         corners_.end());
+  // A cell's corners depend only on the image and the occupancy inside the cell (FAST's picks
+  // mark the occupancy only there), so the cells are searched in parallel, each worker with its
+  // own scratch, and their corners appended in raster order afterwards: the same features with
+  // the same ids as one cell after the other.
+  const int num_jobs = static_cast<int>(cell_jobs_.size());
+  const int stripes = std::clamp(cv::getNumThreads(), 1, num_jobs);
+  if (static_cast<int>(detect_scratch_.size()) < stripes) detect_scratch_.resize(stripes);
+  if (static_cast<int>(cell_corners_.size()) < num_jobs) cell_corners_.resize(num_jobs);
+  // With as many stripes as range elements, OpenCV hands each stripe index to exactly one call.
+  cv::parallel_for_(
+      cv::Range(0, stripes),
+      [&](const cv::Range& range) {
+        for (int s = range.start; s < range.end; ++s) {
+          for (int k = s; k < num_jobs; k += stripes) {
+            DetectCell(gray, cell_jobs_[k].rect, cell_jobs_[k].want, &detect_scratch_[s],
+                       &cell_corners_[k]);
+          }
         }
-      } else {
-        keypoints_.clear();
-        cv::FAST(gray(cell), keypoints_, options_.fast_threshold, true);
-        std::sort(
-            keypoints_.begin(), keypoints_.end(),
-            [](const cv::KeyPoint& a, const cv::KeyPoint& c) { return a.response > c.response; });
-        for (const cv::KeyPoint& k : keypoints_) {
-          if (static_cast<int>(corners_.size()) >= want) break;
-          const cv::Point ip(cvRound(k.pt.x), cvRound(k.pt.y));
-          if (ip.x < 0 || ip.y < 0 || ip.x >= mask.cols || ip.y >= mask.rows) continue;
-          if (!mask.at<unsigned char>(ip)) continue;
-          corners_.push_back(k.pt);
-          cv::circle(mask, ip, radius, 0, -1);  // keep min_distance among FAST picks
-        }
-      }
-      for (const cv::Point2f& c : corners_) {
-        points_.emplace_back(c.x + cell.x, c.y + cell.y);
-        ids_.push_back(next_id_++);
-        velocities_.emplace_back(0.0f, 0.0f);
-      }
+      },
+      stripes);
+  for (int k = 0; k < num_jobs; ++k) {
+    const cv::Rect& cell = cell_jobs_[k].rect;
+    for (const cv::Point2f& c : cell_corners_[k]) {
+      points_.emplace_back(c.x + cell.x, c.y + cell.y);
+      ids_.push_back(next_id_++);
+      velocities_.emplace_back(0.0f, 0.0f);
     }
   }
   SeedVelocities(num_old, cell_w, cell_h);
+}
+
+void FeatureTracker::DetectCell(const cv::Mat& gray, const cv::Rect& cell, int want,
+                                DetectScratch* scratch, std::vector<cv::Point2f>* corners) {
+  // A header on occupancy_: FAST marks its picks there, inside this cell only.
+  cv::Mat mask = occupancy_(cell);
+  corners->clear();
+  if (options_.detector == FeatureTrackerOptions::Detector::kShiTomasi) {
+    // The cell's own minimum-eigenvalue image, computed once and used both for the selection
+    // (what goodFeaturesToTrack computed inside) and for the absolute floor (a second
+    // cornerMinEigenVal before). Per cell, not once per frame: at a cell edge the box filter
+    // reflects the gradient products at the cell, so a whole-frame image differs within
+    // block_size / 2 of the edges and would pick other corners there.
+    cv::cornerMinEigenVal(gray(cell), scratch->eig, options_.block_size, 3);
+    const cv::Mat& eig = scratch->eig;
+    SelectGoodFeatures(eig, mask, want, options_.quality_level, options_.min_distance_px,
+                       &scratch->select, corners);
+    if (options_.min_eigenvalue > 0.0) {
+      // The quality threshold is relative to the best corner of the cell: in a uniform cell
+      // the "best" corner is noise. Enforce an absolute floor (after the selection, as
+      // goodFeaturesToTrack + a floor did: a weak pick still blocks its neighbours).
+      corners->erase(std::remove_if(corners->begin(), corners->end(),
+                                    [&](const cv::Point2f& p) {
+                                      return eig.at<float>(static_cast<int>(p.y),
+                                                           static_cast<int>(p.x)) <
+                                             options_.min_eigenvalue;
+                                    }),
+                     corners->end());
+    }
+    return;
+  }
+  std::vector<cv::KeyPoint>& keypoints = scratch->keypoints;
+  keypoints.clear();
+  cv::FAST(gray(cell), keypoints, options_.fast_threshold, true);
+  std::sort(keypoints.begin(), keypoints.end(),
+            [](const cv::KeyPoint& a, const cv::KeyPoint& c) { return a.response > c.response; });
+  const int radius = static_cast<int>(std::ceil(options_.min_distance_px));
+  for (const cv::KeyPoint& k : keypoints) {
+    if (static_cast<int>(corners->size()) >= want) break;
+    const cv::Point ip(cvRound(k.pt.x), cvRound(k.pt.y));
+    if (ip.x < 0 || ip.y < 0 || ip.x >= mask.cols || ip.y >= mask.rows) continue;
+    if (!mask.at<unsigned char>(ip)) continue;
+    corners->push_back(k.pt);
+    cv::circle(mask, ip, radius, 0, -1);  // keep min_distance among FAST picks
+  }
 }
 
 // A new feature has no velocity of its own; starting its first LK from zero fails where the flow

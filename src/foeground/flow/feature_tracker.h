@@ -112,7 +112,23 @@ class FeatureTracker {
   const FeatureTrackerTimings& last_timings() const { return timings_; }
 
  private:
+  // Scratch of one detection worker.
+  struct DetectScratch {
+    cv::Mat eig;  // the cell's minimum-eigenvalue image
+    GoodFeaturesScratch select;
+    std::vector<cv::KeyPoint> keypoints;
+  };
+  // A grid cell to top up: its rectangle and how many features it lacks.
+  struct CellJob {
+    cv::Rect rect;
+    int want;
+  };
+
   void Detect(const cv::Mat& gray);
+  // New corners of one cell (cell coordinates) into *corners; reads gray and occupancy_ inside
+  // the cell only (FAST also marks its picks there), so cells can be searched concurrently.
+  void DetectCell(const cv::Mat& gray, const cv::Rect& cell, int want, DetectScratch* scratch,
+                  std::vector<cv::Point2f>* corners);
   // Initial LK guesses for the features appended after index num_old (see the .cc).
   void SeedVelocities(size_t num_old, int cell_w, int cell_h);
 
@@ -132,13 +148,12 @@ class FeatureTracker {
   std::vector<int> candidates_;  // tracks passing the forward checks
   cv::Mat occupancy_;
   std::vector<std::vector<int>> cell_members_;  // live track indices per grid cell
-  // Detection scratch: a cell's minimum-eigenvalue image, per-cell track counts, corner
-  // candidates and picks.
-  cv::Mat eig_;
+  // Detection scratch: per-cell track counts, the cells to top up, one scratch per worker and
+  // each cell's new corners.
   std::vector<int> cell_count_;
-  GoodFeaturesScratch select_scratch_;
-  std::vector<cv::Point2f> corners_;
-  std::vector<cv::KeyPoint> keypoints_;
+  std::vector<CellJob> cell_jobs_;
+  std::vector<DetectScratch> detect_scratch_;
+  std::vector<std::vector<cv::Point2f>> cell_corners_;
   FeatureTrackerTimings timings_;
 };
 

@@ -3,6 +3,7 @@
 #include <map>
 
 #include <gtest/gtest.h>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace foeground {
@@ -151,6 +152,39 @@ TEST(SelectGoodFeatures, EqualsGoodFeaturesToTrack) {
     }
   }
   EXPECT_GT(compared, 10000);
+}
+
+// Grid cells are topped up in parallel: the features, their order and ids do not depend on the
+// number of OpenCV threads, for either detector, with an ignore mask and tracks dying off.
+TEST(FeatureTracker, DetectionIndependentOfThreadCount) {
+  const cv::Mat a = Texture(640, 360, 7);
+  std::vector<cv::Mat> frames = {a, Shift(a, 1.5, 0.5), Texture(640, 360, 8), Shift(a, 3.0, 1.0)};
+  cv::Mat ignore = cv::Mat::zeros(a.size(), CV_8U);
+  ignore(cv::Rect(0, 300, 640, 60)).setTo(255);
+  const int threads = cv::getNumThreads();
+  for (auto detector :
+       {FeatureTrackerOptions::Detector::kShiTomasi, FeatureTrackerOptions::Detector::kFast}) {
+    std::vector<std::vector<FlowVector>> runs[2];
+    for (int t = 0; t < 2; ++t) {
+      cv::setNumThreads(t == 0 ? 1 : 4);
+      FeatureTrackerOptions o;
+      o.detector = detector;
+      FeatureTracker tracker(o, ignore);
+      for (const cv::Mat& f : frames) runs[t].push_back(tracker.Track(f));
+    }
+    cv::setNumThreads(threads);
+    size_t total = 0;
+    for (size_t i = 0; i < frames.size(); ++i) {
+      ASSERT_EQ(runs[0][i].size(), runs[1][i].size()) << "frame " << i;
+      for (size_t k = 0; k < runs[0][i].size(); ++k) {
+        EXPECT_EQ(runs[0][i][k].track_id, runs[1][i][k].track_id);
+        EXPECT_EQ(runs[0][i][k].p0, runs[1][i][k].p0);
+        EXPECT_EQ(runs[0][i][k].p1, runs[1][i][k].p1);
+      }
+      total += runs[0][i].size();
+    }
+    EXPECT_GT(total, 300u);
+  }
 }
 
 TEST(FeatureTracker, SizeChangeRestarts) {
