@@ -150,7 +150,8 @@ void BindOptions(py::module_& m) {
       .def_readwrite("lk_epsilon", &FeatureTrackerOptions::lk_epsilon)
       .def_readwrite("max_forward_backward_px", &FeatureTrackerOptions::max_forward_backward_px)
       .def_readwrite("max_patch_error", &FeatureTrackerOptions::max_patch_error)
-      .def_readwrite("border_px", &FeatureTrackerOptions::border_px);
+      .def_readwrite("border_px", &FeatureTrackerOptions::border_px)
+      .def_readwrite("max_tracking_pixels", &FeatureTrackerOptions::max_tracking_pixels);
   EnumField(tracker, "detector", &FeatureTrackerOptions::detector, kDetectors,
             "'shi-tomasi' or 'fast'");
 

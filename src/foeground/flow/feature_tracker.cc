@@ -38,7 +38,24 @@ void FeatureTrackerOptions::Check() const {
   if (!(max_forward_backward_px > 0.0)) fail("max_forward_backward_px", "must be > 0");
   if (!(max_patch_error > 0.0)) fail("max_patch_error", "must be > 0");
   if (border_px < 0) fail("border_px", "must be >= 0");
+  if (max_tracking_pixels < 0) fail("max_tracking_pixels", "must be >= 0");
 }
+
+namespace {
+
+// The size a frame is tracked at: the input's while it has at most max_pixels pixels (or
+// max_pixels is 0), else the largest size of (about) the same aspect ratio that has at most
+// max_pixels, e.g. 1280x720 and 1920x1080 at 960x540 for 960 x 540.
+cv::Size TrackingSize(cv::Size input, int max_pixels) {
+  const double pixels = static_cast<double>(input.width) * input.height;
+  if (max_pixels <= 0 || pixels <= max_pixels) return input;
+  const double scale = std::sqrt(max_pixels / pixels);
+  cv::Size size(std::max(1, static_cast<int>(std::floor(input.width * scale + 1e-9))),
+                std::max(1, static_cast<int>(std::floor(input.height * scale + 1e-9))));
+  return size;
+}
+
+}  // namespace
 
 FeatureTracker::FeatureTracker(const FeatureTrackerOptions& options, cv::Mat ignore_mask)
     : options_(options), ignore_mask_(std::move(ignore_mask)) {
@@ -56,6 +73,7 @@ void FeatureTracker::Reset() {
   ids_.clear();
   velocities_.clear();
   vectors_.clear();
+  input_size_ = cv::Size();
   size_ = cv::Size();
 }
 
@@ -68,14 +86,26 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
                                 std::to_string(ignore_mask_.rows) + " but the frame is " +
                                 std::to_string(gray.cols) + "x" + std::to_string(gray.rows));
   }
-  if (gray.size() != size_) Reset();
-  size_ = gray.size();
+  if (gray.size() != input_size_) Reset();
   vectors_.clear();
   timings_ = FeatureTrackerTimings();
   Stopwatch watch;
+  if (input_size_.empty()) {
+    input_size_ = gray.size();
+    size_ = TrackingSize(input_size_, options_.max_tracking_pixels);
+    scale_x_ = static_cast<double>(input_size_.width) / size_.width;
+    scale_y_ = static_cast<double>(input_size_.height) / size_.height;
+    track_ignore_ = ignore_mask_;
+    if (size_ != input_size_ && !ignore_mask_.empty()) {
+      cv::resize(ignore_mask_ != 0, track_ignore_, size_, 0, 0, cv::INTER_AREA);
+      track_ignore_ = track_ignore_ != 0;
+    }
+  }
+  const cv::Mat& image = size_ == input_size_ ? gray : small_;
+  if (size_ != input_size_) cv::resize(gray, small_, size_, 0, 0, cv::INTER_AREA);
   const cv::Size window(options_.lk_window_px, options_.lk_window_px);
   std::swap(prev_pyramid_, pyramid_);
-  cv::buildOpticalFlowPyramid(gray, pyramid_, window, options_.lk_levels, true);
+  cv::buildOpticalFlowPyramid(image, pyramid_, window, options_.lk_levels, true);
   timings_.pyramid_ms = watch.LapMs();
 
   if (!points_.empty() && !prev_pyramid_.empty()) {
@@ -101,8 +131,8 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
       if (!status_fw_[i]) continue;
       if (!(err_fw_[i] <= max_err)) continue;
       if (!(q.x >= b && q.y >= b && q.x < size_.width - b && q.y < size_.height - b)) continue;
-      if (!ignore_mask_.empty() &&
-          ignore_mask_.at<unsigned char>(cvRound(q.y), cvRound(q.x)) != 0) {
+      if (!track_ignore_.empty() &&
+          track_ignore_.at<unsigned char>(cvRound(q.y), cvRound(q.x)) != 0) {
         continue;
       }
       candidates_.push_back(static_cast<int>(i));
@@ -128,8 +158,8 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
       const cv::Point2f& q = forward_[i];
       FlowVector v;
       v.track_id = ids_[i];
-      v.p0 = {points_[i].x, points_[i].y};
-      v.p1 = {q.x, q.y};
+      v.p0 = ToInputPixels(points_[i]);
+      v.p1 = ToInputPixels(q);
       vectors_.push_back(v);
       // kept <= i: compacting in place never overwrites a track still to be read.
       velocities_[kept] = q - points_[i];
@@ -142,9 +172,14 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
     velocities_.resize(kept);
   }
   timings_.lk_ms = watch.LapMs();
-  Detect(gray);
+  Detect(image);
   timings_.detect_ms = watch.LapMs();
   return vectors_;
+}
+
+Eigen::Vector2d FeatureTracker::ToInputPixels(const cv::Point2f& p) const {
+  if (size_ == input_size_) return {p.x, p.y};
+  return {(p.x + 0.5) * scale_x_ - 0.5, (p.y + 0.5) * scale_y_ - 0.5};
 }
 
 void FeatureTracker::Detect(const cv::Mat& gray) {
@@ -182,7 +217,7 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
   if (size_.width > 2 * b && size_.height > 2 * b) {
     occupancy_(cv::Rect(b, b, size_.width - 2 * b, size_.height - 2 * b)).setTo(255);
   }
-  if (!ignore_mask_.empty()) occupancy_.setTo(0, ignore_mask_);
+  if (!track_ignore_.empty()) occupancy_.setTo(0, track_ignore_);
   const int radius = static_cast<int>(std::ceil(options_.min_distance_px));
   for (const cv::Point2f& p : points_) cv::circle(occupancy_, p, radius, 0, -1);
 

@@ -54,6 +54,14 @@ struct FeatureTrackerOptions {
   double max_patch_error = 20.0;
   // Features closer than this to the image border are not detected or kept, pixels. >= 0.
   int border_px = 8;
+  // Frames of more pixels (width x height) than this are tracked on a copy downscaled
+  // (INTER_AREA) to the largest size of about the same aspect ratio that has at most this many,
+  // e.g. 1280x720 and 1920x1080 at 960x540 for 960 x 540; the flow vectors are mapped back to
+  // the input's pixels (pixel-centre convention). Every pixel option above (distances, window,
+  // border, forward-backward) is then in pixels of the downscaled image, as for an input of
+  // that size. Off by default: on the synthetic scenarios at 1280x720 it made the FOE and speed
+  // errors larger in both modes (docs/bench.md). 0 = always track at the input size. >= 0.
+  int max_tracking_pixels = 0;
 
   void Check() const;
 };
@@ -125,6 +133,8 @@ class FeatureTracker {
   };
 
   void Detect(const cv::Mat& gray);
+  // A tracked image position in the input frame's pixels.
+  Eigen::Vector2d ToInputPixels(const cv::Point2f& p) const;
   // New corners of one cell (cell coordinates) into *corners; reads gray and occupancy_ inside
   // the cell only (FAST also marks its picks there), so cells can be searched concurrently.
   void DetectCell(const cv::Mat& gray, const cv::Rect& cell, int want, DetectScratch* scratch,
@@ -135,7 +145,12 @@ class FeatureTracker {
   FeatureTrackerOptions options_;
   cv::Mat ignore_mask_;
   std::vector<cv::Mat> prev_pyramid_, pyramid_;
-  cv::Size size_;
+  cv::Size input_size_;  // the frames' size (empty after Reset())
+  cv::Size size_;        // the tracked image's size: input_size_ / the downscale factor
+  double scale_x_ = 1.0, scale_y_ = 1.0;  // input pixels per tracked pixel
+  cv::Mat small_;                         // the downscaled frame (unused at factor 1)
+  cv::Mat track_ignore_;  // ignore_mask_ at size_: a tracked pixel is ignored if any of its
+                          // input pixels is
   std::vector<cv::Point2f> points_;      // live tracks' positions in the last frame
   std::vector<std::int64_t> ids_;        // their ids
   std::vector<cv::Point2f> velocities_;  // their last displacement (LK initial guess)

@@ -187,6 +187,44 @@ TEST(FeatureTracker, DetectionIndependentOfThreadCount) {
   }
 }
 
+// Tracking a 1280x720 frame at 960x540 (max_tracking_pixels): vectors come back in the input's
+// pixels, accurate to a fraction of an input pixel; an ignore mask in input pixels is respected
+// (a tracked pixel that covers any ignored input pixel is ignored).
+TEST(FeatureTracker, DownscaledTrackingReportsInputPixels) {
+  const cv::Mat a = Texture(1280, 720, 9);
+  cv::Mat ignore = cv::Mat::zeros(a.size(), CV_8U);
+  ignore(cv::Rect(0, 541, 1280, 179)).setTo(255);
+  FeatureTrackerOptions o;
+  o.max_tracking_pixels = 960 * 540;
+  FeatureTracker tracker(o, ignore);
+  EXPECT_TRUE(tracker.Track(a).empty());
+  const std::vector<FlowVector> v = tracker.Track(Shift(a, 4.6, -2.8));
+  ASSERT_GT(v.size(), 300u);
+  int near = 0;
+  double max_x = 0.0;
+  for (const FlowVector& f : v) {
+    near += ((f.p1 - f.p0) - Eigen::Vector2d(4.6, -2.8)).norm() < 0.2;
+    EXPECT_LT(f.p0.y(), 541.0);
+    EXPECT_LT(f.p1.y(), 541.0);
+    max_x = std::max(max_x, f.p1.x());
+  }
+  EXPECT_GT(near, 0.95 * v.size());
+  EXPECT_GT(max_x, 1000.0);  // coordinates span the input, not the 960 px tracked image
+  // At or below the limit: tracked at the input size, exactly as without the option.
+  FeatureTrackerOptions native;
+  native.max_tracking_pixels = 1280 * 720;
+  FeatureTracker same(native), plain{FeatureTrackerOptions()};
+  same.Track(a);
+  plain.Track(a);
+  const std::vector<FlowVector> vs = same.Track(Shift(a, 1.0, 0.5));
+  const std::vector<FlowVector> vp = plain.Track(Shift(a, 1.0, 0.5));
+  ASSERT_EQ(vs.size(), vp.size());
+  for (size_t i = 0; i < vs.size(); ++i) EXPECT_EQ(vs[i].p1, vp[i].p1);
+  FeatureTrackerOptions bad;
+  bad.max_tracking_pixels = -1;
+  EXPECT_THROW(bad.Check(), std::invalid_argument);
+}
+
 TEST(FeatureTracker, SizeChangeRestarts) {
   FeatureTracker tracker{FeatureTrackerOptions()};
   tracker.Track(Texture(640, 360, 6));
