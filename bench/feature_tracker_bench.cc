@@ -70,11 +70,11 @@ void BM_TrackFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_TrackFrame)
     ->ArgNames({"features", "window", "levels"})
-    ->Args({1500, 21, 3})  // the defaults
-    ->Args({500, 21, 3})
-    ->Args({4000, 21, 3})
-    ->Args({1500, 15, 3})
-    ->Args({1500, 21, 2})
+    ->Args({1500, 15, 2})  // geometric mode's defaults
+    ->Args({1500, 21, 2})  // paper mode's
+    ->Args({500, 21, 2})
+    ->Args({4000, 21, 2})
+    ->Args({1500, 21, 3})  // the levels before (OpenCV's default maxLevel)
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -35,5 +35,5 @@ def test_example_prints_the_speed_of_every_frame(tmp_path):
         assert (unit, objects) == ("km/h", "objects") and int(count) >= 0
         speeds[int(frame)] = float(speed)
     assert sorted(speeds) == list(range(1, 38))
-    # README "Output formats": frame 17 reads 131.464 km/h.
-    assert abs(speeds[17] - 131.5) < 0.06
+    # README "Output formats": frame 17 reads 129.633 km/h.
+    assert abs(speeds[17] - 129.6) < 0.06

@@ -40,9 +40,12 @@ struct FeatureTrackerOptions {
   int fast_threshold = 20;
   // Pyramidal Lucas-Kanade: window side (pixels, odd >= 5; 0 = the caller's choice: inside a
   // Pipeline the detection mode's, see detect/pipeline.h, else kDefaultLkWindowPx) and pyramid
-  // levels (>= 0).
+  // levels above the image (OpenCV's maxLevel, >= 0). 2, not OpenCV's 3: the LK starts from the
+  // track's last displacement, so the coarsest level is rarely needed; on the nine synthetic
+  // scenarios (960x540 and 1280x720) 2 gave smaller speed errors and equal or smaller FOE errors
+  // in both modes, mask F within +-0.004 of 3, for ~9 % less tracking CPU (docs/bench.md).
   int lk_window_px = 0;
-  int lk_levels = 3;
+  int lk_levels = 2;
   int lk_max_iterations = 30;
   double lk_epsilon = 0.01;
   // Forward-backward consistency: track t-1 -> t -> t-1 and drop tracks that do not come back
