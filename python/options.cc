@@ -155,7 +155,8 @@ void BindOptions(py::module_& m) {
       .def_readwrite("priority_min_distance_px", &FeatureTrackerOptions::priority_min_distance_px)
       .def_readwrite("priority_max_area_fraction",
                      &FeatureTrackerOptions::priority_max_area_fraction)
-      .def_readwrite("border_px", &FeatureTrackerOptions::border_px);
+      .def_readwrite("border_px", &FeatureTrackerOptions::border_px)
+      .def_readwrite("max_tracking_pixels", &FeatureTrackerOptions::max_tracking_pixels);
   EnumField(tracker, "detector", &FeatureTrackerOptions::detector, kDetectors,
             "'shi-tomasi' or 'fast'");
 

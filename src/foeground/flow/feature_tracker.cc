@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <stdexcept>
 
+#include <opencv2/core/utility.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
@@ -72,7 +73,24 @@ void FeatureTrackerOptions::Check() const {
   if (!(priority_max_area_fraction >= 0.0 && priority_max_area_fraction <= 1.0)) {
     fail("priority_max_area_fraction", "must be in [0, 1]");
   }
+  if (max_tracking_pixels < 0) fail("max_tracking_pixels", "must be >= 0");
 }
+
+namespace {
+
+// The size a frame is tracked at: the input's while it has at most max_pixels pixels (or
+// max_pixels is 0), else the largest size of (about) the same aspect ratio that has at most
+// max_pixels, e.g. 1280x720 and 1920x1080 at 960x540 for 960 x 540.
+cv::Size TrackingSize(cv::Size input, int max_pixels) {
+  const double pixels = static_cast<double>(input.width) * input.height;
+  if (max_pixels <= 0 || pixels <= max_pixels) return input;
+  const double scale = std::sqrt(max_pixels / pixels);
+  cv::Size size(std::max(1, static_cast<int>(std::floor(input.width * scale + 1e-9))),
+                std::max(1, static_cast<int>(std::floor(input.height * scale + 1e-9))));
+  return size;
+}
+
+}  // namespace
 
 FeatureTracker::FeatureTracker(const FeatureTrackerOptions& options, cv::Mat ignore_mask)
     : options_(options), ignore_mask_(std::move(ignore_mask)) {
@@ -91,6 +109,7 @@ void FeatureTracker::Reset() {
   velocities_.clear();
   vectors_.clear();
   priority_.clear();
+  input_size_ = cv::Size();
   size_ = cv::Size();
 }
 
@@ -103,14 +122,26 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
                                 std::to_string(ignore_mask_.rows) + " but the frame is " +
                                 std::to_string(gray.cols) + "x" + std::to_string(gray.rows));
   }
-  if (gray.size() != size_) Reset();
-  size_ = gray.size();
+  if (gray.size() != input_size_) Reset();
   vectors_.clear();
   timings_ = FeatureTrackerTimings();
   Stopwatch watch;
+  if (input_size_.empty()) {
+    input_size_ = gray.size();
+    size_ = TrackingSize(input_size_, options_.max_tracking_pixels);
+    scale_x_ = static_cast<double>(input_size_.width) / size_.width;
+    scale_y_ = static_cast<double>(input_size_.height) / size_.height;
+    track_ignore_ = ignore_mask_;
+    if (size_ != input_size_ && !ignore_mask_.empty()) {
+      cv::resize(ignore_mask_ != 0, track_ignore_, size_, 0, 0, cv::INTER_AREA);
+      track_ignore_ = track_ignore_ != 0;
+    }
+  }
+  const cv::Mat& image = size_ == input_size_ ? gray : small_;
+  if (size_ != input_size_) cv::resize(gray, small_, size_, 0, 0, cv::INTER_AREA);
   const cv::Size window(options_.lk_window_px, options_.lk_window_px);
   std::swap(prev_pyramid_, pyramid_);
-  cv::buildOpticalFlowPyramid(gray, pyramid_, window, options_.lk_levels, true);
+  cv::buildOpticalFlowPyramid(image, pyramid_, window, options_.lk_levels, true);
   timings_.pyramid_ms = watch.LapMs();
 
   if (!points_.empty() && !prev_pyramid_.empty()) {
@@ -136,8 +167,8 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
       if (!status_fw_[i]) continue;
       if (!(err_fw_[i] <= max_err)) continue;
       if (!(q.x >= b && q.y >= b && q.x < size_.width - b && q.y < size_.height - b)) continue;
-      if (!ignore_mask_.empty() &&
-          ignore_mask_.at<unsigned char>(cvRound(q.y), cvRound(q.x)) != 0) {
+      if (!track_ignore_.empty() &&
+          track_ignore_.at<unsigned char>(cvRound(q.y), cvRound(q.x)) != 0) {
         continue;
       }
       candidates_.push_back(static_cast<int>(i));
@@ -169,8 +200,8 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
       }
       FlowVector v;
       v.track_id = ids_[i];
-      v.p0 = {points_[i].x, points_[i].y};
-      v.p1 = {q.x, q.y};
+      v.p0 = ToInputPixels(points_[i]);
+      v.p1 = ToInputPixels(q);
       vectors_.push_back(v);
       // kept <= i: compacting in place never overwrites a track still to be read.
       velocities_[kept] = q - points_[i];
@@ -183,9 +214,14 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
     velocities_.resize(kept);
   }
   timings_.lk_ms = watch.LapMs();
-  Detect(gray);
+  Detect(image);
   timings_.detect_ms = watch.LapMs();
   return vectors_;
+}
+
+Eigen::Vector2d FeatureTracker::ToInputPixels(const cv::Point2f& p) const {
+  if (size_ == input_size_) return {p.x, p.y};
+  return {(p.x + 0.5) * scale_x_ - 0.5, (p.y + 0.5) * scale_y_ - 0.5};
 }
 
 void FeatureTracker::Detect(const cv::Mat& gray) {
@@ -208,18 +244,8 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
   // keeps its usual coverage (the road scale and the ego-motion rest on it).
   DetectPriority(gray);
   priority_.clear();
-  bool any = false;
-  for (int c : cell_count_) any = any || c < min_live;
-  if (!any) {
-    SeedVelocities(num_old, num_old, cell_w, cell_h);
-    return;
-  }
-
-  // Occupancy: where a new feature may go (not near a live track, not ignored, not at the border).
-  const int radius = static_cast<int>(std::ceil(options_.min_distance_px));
-  ResetOccupancy(radius);
-
-  const bool shi_tomasi = options_.detector == FeatureTrackerOptions::Detector::kShiTomasi;
+  // The cells to top up, in raster order.
+  cell_jobs_.clear();
   for (int cy = 0; cy < rows; ++cy) {
     for (int cx = 0; cx < cols; ++cx) {
       const int have = cell_count_[cy * cols + cx];
@@ -227,28 +253,40 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
       const cv::Rect cell = cv::Rect(cx * cell_w, cy * cell_h, cell_w, cell_h) &
                             cv::Rect(0, 0, size_.width, size_.height);
       if (cell.width < 3 || cell.height < 3) continue;
-      const cv::Mat mask = occupancy_(cell);
-      const int want = share - have;
-      corners_.clear();
-      if (shi_tomasi) {
-        DetectShiTomasi(gray, cell, want, options_.min_distance_px);
-      } else {
-        keypoints_.clear();
-        cv::FAST(gray(cell), keypoints_, options_.fast_threshold, true);
-        std::sort(
-            keypoints_.begin(), keypoints_.end(),
-            [](const cv::KeyPoint& a, const cv::KeyPoint& c) { return a.response > c.response; });
-        for (const cv::KeyPoint& k : keypoints_) {
-          if (static_cast<int>(corners_.size()) >= want) break;
-          const cv::Point ip(cvRound(k.pt.x), cvRound(k.pt.y));
-          if (ip.x < 0 || ip.y < 0 || ip.x >= mask.cols || ip.y >= mask.rows) continue;
-          if (!mask.at<unsigned char>(ip)) continue;
-          corners_.push_back(k.pt);
-          cv::circle(mask, ip, radius, 0, -1);  // keep min_distance among FAST picks
-        }
-      }
-      for (const cv::Point2f& c : corners_) AddFeature(c + cv::Point2f(cell.tl()));
+      cell_jobs_.push_back({cell, share - have});
     }
+  }
+  if (cell_jobs_.empty()) {
+    SeedVelocities(num_old, num_old, cell_w, cell_h);
+    return;
+  }
+
+  // Occupancy: where a new feature may go (not near a live track, not ignored, not at the border).
+  ResetOccupancy(static_cast<int>(std::ceil(options_.min_distance_px)));
+
+  // A cell's corners depend only on the image and the occupancy inside the cell (FAST's picks
+  // mark the occupancy only there), so the cells are searched in parallel, each worker with its
+  // own scratch, and their corners appended in raster order afterwards: the same features with
+  // the same ids as one cell after the other.
+  const int num_jobs = static_cast<int>(cell_jobs_.size());
+  const int stripes = std::clamp(cv::getNumThreads(), 1, num_jobs);
+  if (static_cast<int>(detect_scratch_.size()) < stripes) detect_scratch_.resize(stripes);
+  if (static_cast<int>(cell_corners_.size()) < num_jobs) cell_corners_.resize(num_jobs);
+  // With as many stripes as range elements, OpenCV hands each stripe index to exactly one call.
+  cv::parallel_for_(
+      cv::Range(0, stripes),
+      [&](const cv::Range& range) {
+        for (int s = range.start; s < range.end; ++s) {
+          for (int k = s; k < num_jobs; k += stripes) {
+            DetectCell(gray, cell_jobs_[k].rect, cell_jobs_[k].want, options_.min_distance_px,
+                       &detect_scratch_[s], &cell_corners_[k]);
+          }
+        }
+      },
+      stripes);
+  for (int k = 0; k < num_jobs; ++k) {
+    const cv::Rect& cell = cell_jobs_[k].rect;
+    for (const cv::Point2f& c : cell_corners_[k]) AddFeature(c + cv::Point2f(cell.tl()));
   }
   SeedVelocities(num_old, num_old, cell_w, cell_h);
 }
@@ -260,7 +298,7 @@ void FeatureTracker::ResetOccupancy(int radius) {
   if (size_.width > 2 * b && size_.height > 2 * b) {
     occupancy_(cv::Rect(b, b, size_.width - 2 * b, size_.height - 2 * b)).setTo(255);
   }
-  if (!ignore_mask_.empty()) occupancy_.setTo(0, ignore_mask_);
+  if (!track_ignore_.empty()) occupancy_.setTo(0, track_ignore_);
   for (const cv::Point2f& p : points_) cv::circle(occupancy_, p, radius, 0, -1);
 }
 
@@ -271,70 +309,32 @@ void FeatureTracker::AddFeature(const cv::Point2f& p) {
   seeded_.push_back(0);
 }
 
-void FeatureTracker::DetectShiTomasi(const cv::Mat& gray, const cv::Rect& roi, int want,
-                                     double min_distance) {
-  // The region's own minimum-eigenvalue image, computed once and used both for the selection
-  // (what goodFeaturesToTrack computed inside) and for the absolute floor (a second
-  // cornerMinEigenVal before). Per region, not once per frame: at a region's edge the box
-  // filter reflects the gradient products at the edge, so a whole-frame image differs within
-  // block_size / 2 of the edges and would pick other corners there.
-  cv::cornerMinEigenVal(gray(roi), eig_, options_.block_size, 3);
-  const cv::Mat& eig = eig_;
-  SelectGoodFeatures(eig, occupancy_(roi), want, options_.quality_level, min_distance,
-                     &select_scratch_, &corners_);
-  if (options_.min_eigenvalue > 0.0) {
-    // The quality threshold is relative to the best corner of the region: in a uniform one
-    // the "best" corner is noise. Enforce an absolute floor (after the selection, as
-    // goodFeaturesToTrack + a floor did: a weak pick still blocks its neighbours).
-    corners_.erase(std::remove_if(corners_.begin(), corners_.end(),
-                                  [&](const cv::Point2f& p) {
-                                    return eig.at<float>(static_cast<int>(p.y),
-                                                         static_cast<int>(p.x)) <
-                                           options_.min_eigenvalue;
-                                  }),
-                   corners_.end());
-  }
-}
-
 size_t FeatureTracker::DetectPriority(const cv::Mat& gray) {
   if (priority_.empty() || options_.priority_max_features <= 0) return 0;
   const size_t before = points_.size();
   const cv::Rect frame(0, 0, size_.width, size_.height);
   const double max_area = options_.priority_max_area_fraction * size_.area();
-  ResetOccupancy(static_cast<int>(std::ceil(options_.priority_min_distance_px)));
+  const int r = static_cast<int>(std::ceil(options_.priority_min_distance_px));
+  ResetOccupancy(r);
+  if (detect_scratch_.empty()) detect_scratch_.resize(1);
   for (const PriorityRegion& region : priority_) {
-    const cv::Rect roi = region.box & frame;
+    // Regions come in input pixels; tracking may run on a smaller image.
+    const cv::Rect box(cvFloor(region.box.x / scale_x_), cvFloor(region.box.y / scale_y_),
+                       cvCeil(region.box.width / scale_x_), cvCeil(region.box.height / scale_y_));
+    const cv::Rect roi = box & frame;
     if (roi.width < 3 || roi.height < 3 || roi.area() > max_area) continue;
     int have = 0;
     for (size_t i = 0; i < points_.size(); ++i) have += roi.contains(points_[i]);
     const int want = options_.priority_max_features - have;
     if (want <= 0) continue;
-    corners_.clear();
-    if (options_.detector == FeatureTrackerOptions::Detector::kShiTomasi) {
-      DetectShiTomasi(gray, roi, want, options_.priority_min_distance_px);
-    } else {
-      keypoints_.clear();
-      cv::FAST(gray(roi), keypoints_, options_.fast_threshold, true);
-      std::sort(
-          keypoints_.begin(), keypoints_.end(),
-          [](const cv::KeyPoint& a, const cv::KeyPoint& c) { return a.response > c.response; });
-      const cv::Mat mask = occupancy_(roi);
-      const int r = static_cast<int>(std::ceil(options_.priority_min_distance_px));
-      for (const cv::KeyPoint& k : keypoints_) {
-        if (static_cast<int>(corners_.size()) >= want) break;
-        const cv::Point ip(cvRound(k.pt.x), cvRound(k.pt.y));
-        if (ip.x < 0 || ip.y < 0 || ip.x >= mask.cols || ip.y >= mask.rows) continue;
-        if (!mask.at<unsigned char>(ip)) continue;
-        corners_.push_back(k.pt);
-        cv::circle(mask, ip, r, 0, -1);
-      }
-    }
-    const int r = static_cast<int>(std::ceil(options_.priority_min_distance_px));
-    for (const cv::Point2f& c : corners_) {
+    DetectCell(gray, roi, want, options_.priority_min_distance_px, &detect_scratch_[0],
+               &priority_corners_);
+    for (const cv::Point2f& c : priority_corners_) {
       const cv::Point2f p = c + cv::Point2f(roi.tl());
       AddFeature(p);
       if (region.has_velocity) {
-        velocities_.back() = region.velocity;
+        velocities_.back() = cv::Point2f(static_cast<float>(region.velocity.x / scale_x_),
+                                         static_cast<float>(region.velocity.y / scale_y_));
         seeded_.back() = 1;
       }
       // Overlapping regions: keep the spacing across them too.
@@ -342,6 +342,52 @@ size_t FeatureTracker::DetectPriority(const cv::Mat& gray) {
     }
   }
   return points_.size() - before;
+}
+
+void FeatureTracker::DetectCell(const cv::Mat& gray, const cv::Rect& cell, int want,
+                                double min_distance, DetectScratch* scratch,
+                                std::vector<cv::Point2f>* corners) {
+  // A header on occupancy_: FAST marks its picks there, inside this cell only.
+  cv::Mat mask = occupancy_(cell);
+  corners->clear();
+  if (options_.detector == FeatureTrackerOptions::Detector::kShiTomasi) {
+    // The cell's own minimum-eigenvalue image, computed once and used both for the selection
+    // (what goodFeaturesToTrack computed inside) and for the absolute floor (a second
+    // cornerMinEigenVal before). Per cell, not once per frame: at a cell edge the box filter
+    // reflects the gradient products at the cell, so a whole-frame image differs within
+    // block_size / 2 of the edges and would pick other corners there.
+    cv::cornerMinEigenVal(gray(cell), scratch->eig, options_.block_size, 3);
+    const cv::Mat& eig = scratch->eig;
+    SelectGoodFeatures(eig, mask, want, options_.quality_level, min_distance, &scratch->select,
+                       corners);
+    if (options_.min_eigenvalue > 0.0) {
+      // The quality threshold is relative to the best corner of the cell: in a uniform cell
+      // the "best" corner is noise. Enforce an absolute floor (after the selection, as
+      // goodFeaturesToTrack + a floor did: a weak pick still blocks its neighbours).
+      corners->erase(std::remove_if(corners->begin(), corners->end(),
+                                    [&](const cv::Point2f& p) {
+                                      return eig.at<float>(static_cast<int>(p.y),
+                                                           static_cast<int>(p.x)) <
+                                             options_.min_eigenvalue;
+                                    }),
+                     corners->end());
+    }
+    return;
+  }
+  std::vector<cv::KeyPoint>& keypoints = scratch->keypoints;
+  keypoints.clear();
+  cv::FAST(gray(cell), keypoints, options_.fast_threshold, true);
+  std::sort(keypoints.begin(), keypoints.end(),
+            [](const cv::KeyPoint& a, const cv::KeyPoint& c) { return a.response > c.response; });
+  const int radius = static_cast<int>(std::ceil(min_distance));
+  for (const cv::KeyPoint& k : keypoints) {
+    if (static_cast<int>(corners->size()) >= want) break;
+    const cv::Point ip(cvRound(k.pt.x), cvRound(k.pt.y));
+    if (ip.x < 0 || ip.y < 0 || ip.x >= mask.cols || ip.y >= mask.rows) continue;
+    if (!mask.at<unsigned char>(ip)) continue;
+    corners->push_back(k.pt);
+    cv::circle(mask, ip, radius, 0, -1);  // keep min_distance among FAST picks
+  }
 }
 
 // A new feature has no velocity of its own; starting its first LK from zero fails where the flow

@@ -41,9 +41,12 @@ struct FeatureTrackerOptions {
   int fast_threshold = 20;
   // Pyramidal Lucas-Kanade: window side (pixels, odd >= 5; 0 = the caller's choice: inside a
   // Pipeline the detection mode's, see detect/pipeline.h, else kDefaultLkWindowPx) and pyramid
-  // levels (>= 0).
+  // levels above the image (OpenCV's maxLevel, >= 0). 2, not OpenCV's 3: the LK starts from the
+  // track's last displacement, so the coarsest level is rarely needed; on the nine synthetic
+  // scenarios (960x540 and 1280x720) 2 gave smaller speed errors and equal or smaller FOE errors
+  // in both modes, mask F within +-0.004 of 3, for ~9 % less tracking CPU (docs/bench.md).
   int lk_window_px = 0;
-  int lk_levels = 3;
+  int lk_levels = 2;
   int lk_max_iterations = 30;
   double lk_epsilon = 0.01;
   // Forward-backward consistency: track t-1 -> t -> t-1 and drop tracks that do not come back
@@ -66,6 +69,14 @@ struct FeatureTrackerOptions {
   double priority_max_area_fraction = 0.25;
   // Features closer than this to the image border are not detected or kept, pixels. >= 0.
   int border_px = 8;
+  // Frames of more pixels (width x height) than this are tracked on a copy downscaled
+  // (INTER_AREA) to the largest size of about the same aspect ratio that has at most this many,
+  // e.g. 1280x720 and 1920x1080 at 960x540 for 960 x 540; the flow vectors are mapped back to
+  // the input's pixels (pixel-centre convention). Every pixel option above (distances, window,
+  // border, forward-backward) is then in pixels of the downscaled image, as for an input of
+  // that size. Off by default: on the synthetic scenarios at 1280x720 it made the FOE and speed
+  // errors larger in both modes (docs/bench.md). 0 = always track at the input size. >= 0.
+  int max_tracking_pixels = 0;
 
   void Check() const;
 };
@@ -147,6 +158,18 @@ class FeatureTracker {
   const FeatureTrackerTimings& last_timings() const { return timings_; }
 
  private:
+  // Scratch of one detection worker.
+  struct DetectScratch {
+    cv::Mat eig;  // the cell's minimum-eigenvalue image
+    GoodFeaturesScratch select;
+    std::vector<cv::KeyPoint> keypoints;
+  };
+  // A grid cell to top up: its rectangle and how many features it lacks.
+  struct CellJob {
+    cv::Rect rect;
+    int want;
+  };
+
   void Detect(const cv::Mat& gray);
   // Occupancy image: 255 where a new feature may go (inside the border, outside the ignore
   // mask, farther than `radius` from every live track).
@@ -155,18 +178,27 @@ class FeatureTracker {
   void AddFeature(const cv::Point2f& p);
   // Tops up the priority regions; returns how many features it added.
   size_t DetectPriority(const cv::Mat& gray);
-  // Shi-Tomasi corners of gray(roi) where occupancy_(roi) is set, at most `want`, into corners_
-  // (roi coordinates).
-  void DetectShiTomasi(const cv::Mat& gray, const cv::Rect& roi, int want, double min_distance);
-  // Initial LK guesses for the features appended after index num_old (see the .cc).
-  // Seeds the features in [first, points_.size()) whose seeded_ flag is 0; num_old = number of
-  // live tracks (the neighbours to take velocities from).
+  // A tracked image position in the input frame's pixels.
+  Eigen::Vector2d ToInputPixels(const cv::Point2f& p) const;
+  // New corners of one cell or region (its coordinates), at least min_distance apart, into
+  // *corners; reads gray and occupancy_ inside the rectangle only (FAST also marks its picks
+  // there), so cells can be searched concurrently.
+  void DetectCell(const cv::Mat& gray, const cv::Rect& cell, int want, double min_distance,
+                  DetectScratch* scratch, std::vector<cv::Point2f>* corners);
+  // Initial LK guesses for new features (see the .cc): seeds the features in [first,
+  // points_.size()) whose seeded_ flag is 0; num_old = number of live tracks (the neighbours to
+  // take velocities from).
   void SeedVelocities(size_t num_old, size_t first, int cell_w, int cell_h);
 
   FeatureTrackerOptions options_;
   cv::Mat ignore_mask_;
   std::vector<cv::Mat> prev_pyramid_, pyramid_;
-  cv::Size size_;
+  cv::Size input_size_;  // the frames' size (empty after Reset())
+  cv::Size size_;        // the tracked image's size: input_size_ / the downscale factor
+  double scale_x_ = 1.0, scale_y_ = 1.0;  // input pixels per tracked pixel
+  cv::Mat small_;                         // the downscaled frame (unused at factor 1)
+  cv::Mat track_ignore_;  // ignore_mask_ at size_: a tracked pixel is ignored if any of its
+                          // input pixels is
   std::vector<cv::Point2f> points_;      // live tracks' positions in the last frame
   std::vector<std::int64_t> ids_;        // their ids
   std::vector<cv::Point2f> velocities_;  // their last displacement (LK initial guess)
@@ -180,13 +212,13 @@ class FeatureTracker {
   std::vector<int> candidates_;  // tracks passing the forward checks
   cv::Mat occupancy_;
   std::vector<std::vector<int>> cell_members_;  // live track indices per grid cell
-  // Detection scratch: a cell's minimum-eigenvalue image, per-cell track counts, corner
-  // candidates and picks.
-  cv::Mat eig_;
+  // Detection scratch: per-cell track counts, the cells to top up, one scratch per worker and
+  // each cell's new corners.
   std::vector<int> cell_count_;
-  GoodFeaturesScratch select_scratch_;
-  std::vector<cv::Point2f> corners_;
-  std::vector<cv::KeyPoint> keypoints_;
+  std::vector<CellJob> cell_jobs_;
+  std::vector<DetectScratch> detect_scratch_;
+  std::vector<std::vector<cv::Point2f>> cell_corners_;
+  std::vector<cv::Point2f> priority_corners_;
   FeatureTrackerTimings timings_;
   std::vector<PriorityRegion> priority_;
 };
