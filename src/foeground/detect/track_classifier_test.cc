@@ -311,7 +311,8 @@ TEST(TrackClassifier, SingleFramePairOfCorrespondences) {
 // Moving-vector F-measure on synthetic tracks (0.2 px noise, 5 % dropouts, 2 % track deaths per
 // frame), 60 frames at 20 fps, per scenario and mode. The thresholds are the measured values
 // (see the printed lines) minus a margin, not targets: the target of F >= 0.9 in
-// geometric mode is not reached (crossing 0.899, oncoming 0.878). The data are deterministic (fixed
+// geometric mode is reached on crossing only (crossing 0.912, oncoming 0.859, straight 0.519,
+// lead-vehicle 0.692). The data are deterministic (fixed
 // seeds); the margin covers floating-point differences between platforms. -1 = no bound (see
 // below).
 struct Expectation {
@@ -344,15 +345,17 @@ TEST_P(TrackClassifierScenario, MovingVectorFMeasure) {
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, TrackClassifierScenario,
                          // Measured (geometric / paper): straight 0.519 / 0.028, lead-vehicle
-                         // 0.692 / 0.111, crossing 0.899 / 0.032, oncoming 0.878 / 0.227.
+                         // 0.692 / 0.111, crossing 0.912 / 0.032, oncoming 0.859 / 0.227
+                         // (session 2: crossing 0.899, oncoming 0.878; the 4 % relative flow
+                         // noise costs oncoming a little, gains crossing).
                          // Oncoming cars are caught by the object-depth test (before it: 0.000);
                          // straight's recall is limited by its car ahead pulling away slowly
                          // near the FOE. Paper mode flags much of the nearer static structure,
                          // hence its low precision.
                          ::testing::Values(Expectation{"straight", 0.45, 0.01},
                                            Expectation{"lead-vehicle", 0.63, 0.08},
-                                           Expectation{"crossing", 0.85, 0.015},
-                                           Expectation{"oncoming", 0.83, 0.18}),
+                                           Expectation{"crossing", 0.88, 0.015},
+                                           Expectation{"oncoming", 0.81, 0.18}),
                          [](const auto& info) {
                            std::string n = info.param.scenario;
                            for (char& c : n) c = c == '-' ? '_' : c;
