@@ -188,6 +188,25 @@ TEST(FeatureTracker, PriorityRegionVelocitySeedsNewFeatures) {
   }
 }
 
+// Priority regions are given in input pixels also when tracking runs on a smaller image.
+TEST(FeatureTracker, PriorityRegionsAreInInputPixelsWhenDownscaled) {
+  const cv::Mat a = Texture(1280, 720, 10);
+  FeatureTrackerOptions o;
+  o.max_tracking_pixels = 640 * 360;  // tracked at half size
+  const cv::Rect box(800, 400, 120, 100);
+  FeatureTracker tracker(o);
+  tracker.Track(a);
+  tracker.SetPriorityRegions({PriorityRegion{box}});
+  tracker.Track(a);
+  int inside = 0;
+  for (const FlowVector& f : tracker.Track(a)) {
+    inside += box.contains(cv::Point(static_cast<int>(f.p1.x()), static_cast<int>(f.p1.y())));
+  }
+  // 40 features in the box (its 60x50 tracked pixels hold ~19 grid features at 10 px).
+  EXPECT_GE(inside, o.priority_max_features - 2);
+  EXPECT_LE(inside, o.priority_max_features + 2);
+}
+
 // An edge-like window is dropped when min_corner_ratio asks for it; corners stay.
 TEST(FeatureTracker, MinCornerRatioDropsEdgeTracks) {
   // Left half: a vertical step edge (x = 160) with a faint texture; right half: texture.
