@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <iterator>
 #include <stdexcept>
 #include <unordered_map>
@@ -666,29 +665,27 @@ struct GeometricClassifier::Impl {
         parent[find(static_cast<int>(a))] = find(static_cast<int>(b));
       }
     }
-    std::unordered_map<int, std::vector<cv::Point>> groups;
-    std::unordered_map<int, std::vector<size_t>> members;
-    for (size_t a = 0; a < m; ++a) {
-      const Eigen::Vector2d& p = vectors[movers[a]].p1;
-      const int root = find(static_cast<int>(a));
-      groups[root].emplace_back(cvRound(p.x()), cvRound(p.y()));
-      members[root].push_back(movers[a]);
-    }
-    std::vector<cv::Point> hull;
-    for (const auto& [root, points] : groups) {
-      const int size = static_cast<int>(points.size());
+    std::unordered_map<int, std::vector<size_t>> groups;  // root -> vector indices
+    for (size_t a = 0; a < m; ++a) groups[find(static_cast<int>(a))].push_back(movers[a]);
+    std::vector<cv::Point> points, hull;
+    std::vector<double> fx, fy;
+    for (const auto& [root, members] : groups) {
+      const int size = static_cast<int>(members.size());
       if (size < options.mask_min_tracks) continue;
+      points.clear();
+      fx.clear();
+      fy.clear();
+      for (size_t i : members) {
+        points.emplace_back(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
+        fx.push_back(vectors[i].p1.x() - vectors[i].p0.x());
+        fy.push_back(vectors[i].p1.y() - vectors[i].p0.y());
+      }
       for (const cv::Point& p : points) {
         cv::circle(sparse, p, options.mask_radius_px, 255, cv::FILLED);
       }
       TrackGroup group;
       group.box = cv::boundingRect(points);
       group.num_tracks = size;
-      std::vector<double> fx, fy;
-      for (size_t i : members[root]) {
-        fx.push_back(vectors[i].p1.x() - vectors[i].p0.x());
-        fy.push_back(vectors[i].p1.y() - vectors[i].p0.y());
-      }
       group.median_flow = {Median(fx), Median(fy)};
       track_groups->push_back(group);
       if (options.hull_min_tracks > 0 && size >= options.hull_min_tracks) {
