@@ -10,6 +10,7 @@
 #include <Eigen/LU>
 #include <opencv2/imgproc.hpp>
 
+#include "foeground/core/neighbor_grid.h"
 #include "foeground/core/stopwatch.h"
 #include "foeground/estimators/statistics.h"
 
@@ -575,12 +576,14 @@ struct GeometricClassifier::Impl {
       for (size_t i = 0; i < n; ++i) {
         if (r.labels[i] == VectorLabel::kMoving) movers.push_back(i);
       }
-      const double r2 = options.support_radius_px * options.support_radius_px;
-      for (size_t a : movers) {
-        int support = 0;
-        for (size_t b : movers) {
-          if (a != b && (vectors[a].p1 - vectors[b].p1).squaredNorm() <= r2) ++support;
-        }
+      std::vector<Eigen::Vector2d> ends(movers.size());
+      for (size_t k = 0; k < movers.size(); ++k) ends[k] = vectors[movers[k]].p1;
+      const NeighborGrid grid(ends, options.support_radius_px);
+      std::vector<size_t> near;
+      for (size_t k = 0; k < movers.size(); ++k) {
+        const size_t a = movers[k];
+        grid.Neighbors(k, &near);
+        const int support = static_cast<int>(near.size());
         if (support < options.min_support_tracks) {
           r.labels[a] = VectorLabel::kStatic;
           r.p_moving[a] = std::min(r.p_moving[a], 0.5);
@@ -651,13 +654,19 @@ struct GeometricClassifier::Impl {
       while (parent[a] != a) a = parent[a] = parent[parent[a]];
       return a;
     };
-    const double r2 = options.cluster_radius_px * options.cluster_radius_px;
+    // Candidate pairs from a grid (O(m + pairs), not all m^2 pairs), visited in the order the
+    // all-pairs loop would (a ascending, then b > a ascending): the same unions, the same roots.
+    std::vector<Eigen::Vector2d> ends(m);
+    for (size_t a = 0; a < m; ++a) ends[a] = vectors[movers[a]].p1;
+    const NeighborGrid grid(ends, options.cluster_radius_px);
+    std::vector<size_t> near;
     for (size_t a = 0; a < m; ++a) {
       const FlowVector& va = vectors[movers[a]];
       const Eigen::Vector2d fa = va.p1 - va.p0;
-      for (size_t b = a + 1; b < m; ++b) {
+      grid.Neighbors(a, &near);
+      for (size_t b : near) {
+        if (b <= a) continue;
         const FlowVector& vb = vectors[movers[b]];
-        if ((va.p1 - vb.p1).squaredNorm() > r2) continue;
         const Eigen::Vector2d fb = vb.p1 - vb.p0;
         const double tol = options.cluster_flow_tolerance_px +
                            options.cluster_flow_tolerance_rel * std::max(fa.norm(), fb.norm());
