@@ -44,13 +44,16 @@ class NeighborGrid {
     return {static_cast<int>(std::floor(p.x() / radius_)),
             static_cast<int>(std::floor(p.y() / radius_))};
   }
-  static std::int64_t Key(const Eigen::Vector2i& c) {
-    return (static_cast<std::int64_t>(c.y()) << 32) ^ static_cast<std::uint32_t>(c.x());
+  // Both coordinates' 32 bits side by side, in unsigned arithmetic (shifting a negative value
+  // is undefined before C++20).
+  static std::uint64_t Key(const Eigen::Vector2i& c) {
+    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.y())) << 32) |
+           static_cast<std::uint32_t>(c.x());
   }
 
   const std::vector<Eigen::Vector2d>& points_;
   double radius_, r2_;
-  std::unordered_map<std::int64_t, std::vector<size_t>> cells_;
+  std::unordered_map<std::uint64_t, std::vector<size_t>> cells_;
 };
 
 }  // namespace foeground
