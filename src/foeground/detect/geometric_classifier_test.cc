@@ -147,12 +147,22 @@ GeometricClassifierOptions SparseOnly() {
   return o;
 }
 
-void RunAndCheck(const World& w) {
-  GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, SparseOnly());
-  std::mt19937 rng(9);
-  std::vector<World::Kind> kinds;
+// A fresh classifier over frames 1..frames of `w` (sparse only, no images), the vectors'
+// noise drawn from `seed`: the last frame's result, and in *kinds the kind of each of its
+// vectors. height_known = false: the classifier is not told the camera height.
+FrameResult Simulate(const World& w, const GeometricClassifierOptions& o, unsigned seed, int frames,
+                     std::vector<World::Kind>* kinds, bool height_known = true) {
+  GeometricClassifier c(w.camera, height_known ? std::optional<double>(w.height) : std::nullopt,
+                        w.fps, {1280, 720}, o);
+  std::mt19937 rng(seed);
   FrameResult r;
-  for (int t = 1; t <= 8; ++t) r = c.Classify(t, w.Vectors(t, &kinds, &rng), {}, {});
+  for (int t = 1; t <= frames; ++t) r = c.Classify(t, w.Vectors(t, kinds, &rng), {}, {});
+  return r;
+}
+
+void RunAndCheck(const World& w) {
+  std::vector<World::Kind> kinds;
+  const FrameResult r = Simulate(w, SparseOnly(), 9, 8, &kinds);
   ASSERT_TRUE(r.foe.has_value()) << r.note;
   ASSERT_TRUE(r.speed_kmh.has_value()) << r.note;
   // The scale comes from the road only and is exact (no linearisation): within 3 %.
@@ -212,11 +222,8 @@ TEST(GeometricClassifier, TurningDoesNotBreakIt) {
 // (here at most a few metres) plus the 30 % margin: a margin of several noise sigmas per frame.
 TEST(GeometricClassifier, OncomingCarIsCaughtByObjectDepth) {
   World w(/*with_oncoming=*/true);
-  GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, SparseOnly());
-  std::mt19937 rng(11);
   std::vector<World::Kind> kinds;
-  FrameResult r;
-  for (int t = 1; t <= 8; ++t) r = c.Classify(t, w.Vectors(t, &kinds, &rng), {}, {});
+  const FrameResult r = Simulate(w, SparseOnly(), 11, 8, &kinds);
   ASSERT_TRUE(r.foe.has_value()) << r.note;
   const Tally tally = Count(r, kinds);
   ASSERT_GT(tally.n[World::kOncoming], 20);
@@ -227,10 +234,8 @@ TEST(GeometricClassifier, OncomingCarIsCaughtByObjectDepth) {
   // With the test off, the same car passes as static structure closer than the road.
   GeometricClassifierOptions off = SparseOnly();
   off.object_depth_band_px = 0.0;
-  GeometricClassifier c_off(w.camera, w.height, w.fps, {1280, 720}, off);
-  std::mt19937 rng_off(11);
-  for (int t = 1; t <= 8; ++t) r = c_off.Classify(t, w.Vectors(t, &kinds, &rng_off), {}, {});
-  EXPECT_LT(Count(r, kinds).Fraction(World::kOncoming), 0.2);
+  const FrameResult r_off = Simulate(w, off, 11, 8, &kinds);
+  EXPECT_LT(Count(r_off, kinds).Fraction(World::kOncoming), 0.2);
 }
 
 // A canopy overhanging the road is seen above road points that are far behind it: a static
@@ -243,11 +248,8 @@ TEST(GeometricClassifier, OverhangingCanopyIsNotAnOncomingObject) {
   for (const bool capped : {true, false}) {
     GeometricClassifierOptions o = SparseOnly();
     if (!capped) o.object_depth_max_height_m = 1e9;
-    GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, o);
-    std::mt19937 rng(12);
     std::vector<World::Kind> kinds;
-    FrameResult r;
-    for (int t = 1; t <= 8; ++t) r = c.Classify(t, w.Vectors(t, &kinds, &rng), {}, {});
+    const FrameResult r = Simulate(w, o, 12, 8, &kinds);
     ASSERT_TRUE(r.foe.has_value()) << r.note;
     const Tally tally = Count(r, kinds);
     ASSERT_GT(tally.n[World::kCanopy], 40);
@@ -268,11 +270,8 @@ TEST(GeometricClassifier, CameraFixedPointsAreOutliersNotMovers) {
   for (const bool rule : {true, false}) {
     GeometricClassifierOptions o = SparseOnly();
     if (!rule) o.attached_min_road_flow_px = 1e9;
-    GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, o);
-    std::mt19937 rng(13);
     std::vector<World::Kind> kinds;
-    FrameResult r;
-    for (int t = 1; t <= 8; ++t) r = c.Classify(t, w.Vectors(t, &kinds, &rng), {}, {});
+    const FrameResult r = Simulate(w, o, 13, 8, &kinds);
     ASSERT_TRUE(r.speed_kmh.has_value()) << r.note;
     EXPECT_NEAR(*r.speed_kmh, w.speed_kmh, 0.03 * w.speed_kmh);
     const Tally tally = Count(r, kinds);
@@ -292,11 +291,8 @@ TEST(GeometricClassifier, CameraFixedPointsAreOutliersNotMovers) {
 TEST(GeometricClassifier, StoppedVehicleUsesStaticCameraLogic) {
   World w;
   w.speed_kmh = 0.0;
-  GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, SparseOnly());
-  std::mt19937 rng(3);
   std::vector<World::Kind> kinds;
-  FrameResult r;
-  for (int t = 1; t <= 4; ++t) r = c.Classify(t, w.Vectors(t, &kinds, &rng), {}, {});
+  const FrameResult r = Simulate(w, SparseOnly(), 3, 4, &kinds);
   EXPECT_TRUE(r.stationary);
   EXPECT_FALSE(r.foe.has_value());
   ASSERT_TRUE(r.speed_kmh.has_value());
@@ -317,11 +313,8 @@ TEST(GeometricClassifier, ReversingIsContracting) {
     if (p.kind != World::kPedestrian) keep.push_back(p);
   }
   w.points = keep;
-  GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, SparseOnly());
-  std::mt19937 rng(5);
   std::vector<World::Kind> kinds;
-  FrameResult r;
-  for (int t = 1; t <= 5; ++t) r = c.Classify(t, w.Vectors(t, &kinds, &rng), {}, {});
+  const FrameResult r = Simulate(w, SparseOnly(), 5, 5, &kinds);
   ASSERT_TRUE(r.foe.has_value()) << r.note;
   EXPECT_TRUE(r.contracting);
   ASSERT_TRUE(r.speed_kmh.has_value());
@@ -333,11 +326,8 @@ TEST(GeometricClassifier, KnownSpeedEstimatesCameraHeight) {
   World w;
   GeometricClassifierOptions o = SparseOnly();
   o.known_speed_kmh = w.speed_kmh;
-  GeometricClassifier c(w.camera, std::nullopt, w.fps, {1280, 720}, o);
-  std::mt19937 rng(6);
   std::vector<World::Kind> kinds;
-  FrameResult r;
-  for (int t = 1; t <= 5; ++t) r = c.Classify(t, w.Vectors(t, &kinds, &rng), {}, {});
+  const FrameResult r = Simulate(w, o, 6, 5, &kinds, /*height_known=*/false);
   ASSERT_TRUE(r.estimated_camera_height_m.has_value());
   EXPECT_NEAR(*r.estimated_camera_height_m, w.height, 0.03 * w.height);
 }
