@@ -31,6 +31,37 @@ double IoU(const cv::Rect& a, const cv::Rect& b) {
   return uni > 0 ? inter / uni : 0.0;
 }
 
+// Single linkage over points closer than `radius` whose flows differ by less than
+// tol_px + tol_rel x the larger flow: one rigid object moves coherently, two neighbouring ones
+// rarely alike. Returns root -> member indices (into `points`). Candidate pairs come from a grid
+// (O(n + pairs), not all n^2 pairs), visited in the order the all-pairs loop would (a
+// ascending, then b > a ascending): the same unions, the same roots.
+std::unordered_map<int, std::vector<size_t>> GroupByFlow(
+    const std::vector<Eigen::Vector2d>& points, const std::vector<Eigen::Vector2d>& flows,
+    double radius, double tol_px, double tol_rel) {
+  const size_t m = points.size();
+  std::vector<int> parent(m);
+  for (size_t a = 0; a < m; ++a) parent[a] = static_cast<int>(a);
+  auto find = [&](int a) {
+    while (parent[a] != a) a = parent[a] = parent[parent[a]];
+    return a;
+  };
+  const NeighborGrid grid(points, radius);
+  std::vector<size_t> near;
+  for (size_t a = 0; a < m; ++a) {
+    grid.Neighbors(a, &near);
+    for (size_t b : near) {
+      if (b <= a) continue;
+      const double tol = tol_px + tol_rel * std::max(flows[a].norm(), flows[b].norm());
+      if ((flows[a] - flows[b]).norm() > tol) continue;
+      parent[find(static_cast<int>(a))] = find(static_cast<int>(b));
+    }
+  }
+  std::unordered_map<int, std::vector<size_t>> groups;
+  for (size_t a = 0; a < m; ++a) groups[find(static_cast<int>(a))].push_back(a);
+  return groups;
+}
+
 }  // namespace
 
 void GeometricClassifierOptions::Check() const {
@@ -242,8 +273,18 @@ struct GeometricClassifier::Impl {
 
   double Accumulate(std::int64_t id, int frame, const Evidence& ev) {
     Accumulator& a = accumulators[id];
-    if (a.last_frame != frame - 1) a = Accumulator();
-    const double k = kAccumulatorDecay, k2 = k * k;
+    // A gap (an external tracker's dropout: no vector across it) does not change what the
+    // track is on: its sums decay over the frames missed, as the log-odds survive the gap too.
+    // Only a track forgotten by the evidence starts afresh. (run's own tracks have no gaps.)
+    double k = kAccumulatorDecay;
+    if (a.last_frame != frame - 1) {
+      if (a.last_frame >= 0 && frame - a.last_frame <= AccumulatorMaxGap()) {
+        k = std::pow(k, frame - a.last_frame);
+      } else {
+        a = Accumulator();
+      }
+    }
+    const double k2 = k * k;
     a.perp = k * a.perp + ev.perp;
     const double rand_perp2 = std::max(0.0, ev.s_perp * ev.s_perp - ev.sys_perp * ev.sys_perp);
     a.v_perp = k2 * a.v_perp + rand_perp2;
@@ -269,9 +310,17 @@ struct GeometricClassifier::Impl {
     return z;
   }
 
+  // Frames between two vectors of a track that still count as one history: the same span
+  // after which TrackEvidence forgets a track (a one-frame dropout of an external track gives
+  // vectors at f - 1 and f + 2).
+  int AccumulatorMaxGap() const { return options.evidence.forget_after_frames + 1; }
+
   void PruneAccumulators(int frame) {
     for (auto it = accumulators.begin(); it != accumulators.end();) {
-      it = frame - it->second.last_frame > 2 ? accumulators.erase(it) : std::next(it);
+      // As TrackEvidence::Prune: kept for a vector at up to AccumulatorMaxGap() frames later.
+      it = frame - it->second.last_frame > options.evidence.forget_after_frames
+               ? accumulators.erase(it)
+               : std::next(it);
     }
   }
 
@@ -647,35 +696,17 @@ struct GeometricClassifier::Impl {
     for (size_t i = 0; i < vectors.size(); ++i) {
       if (labels[i] == VectorLabel::kMoving) movers.push_back(i);
     }
-    const size_t m = movers.size();
-    std::vector<int> parent(m);
-    for (size_t a = 0; a < m; ++a) parent[a] = static_cast<int>(a);
-    auto find = [&](int a) {
-      while (parent[a] != a) a = parent[a] = parent[parent[a]];
-      return a;
-    };
-    // Candidate pairs from a grid (O(m + pairs), not all m^2 pairs), visited in the order the
-    // all-pairs loop would (a ascending, then b > a ascending): the same unions, the same roots.
-    std::vector<Eigen::Vector2d> ends(m);
-    for (size_t a = 0; a < m; ++a) ends[a] = vectors[movers[a]].p1;
-    const NeighborGrid grid(ends, options.cluster_radius_px);
-    std::vector<size_t> near;
-    for (size_t a = 0; a < m; ++a) {
-      const FlowVector& va = vectors[movers[a]];
-      const Eigen::Vector2d fa = va.p1 - va.p0;
-      grid.Neighbors(a, &near);
-      for (size_t b : near) {
-        if (b <= a) continue;
-        const FlowVector& vb = vectors[movers[b]];
-        const Eigen::Vector2d fb = vb.p1 - vb.p0;
-        const double tol = options.cluster_flow_tolerance_px +
-                           options.cluster_flow_tolerance_rel * std::max(fa.norm(), fb.norm());
-        if ((fa - fb).norm() > tol) continue;
-        parent[find(static_cast<int>(a))] = find(static_cast<int>(b));
-      }
+    std::vector<Eigen::Vector2d> ends(movers.size()), flows(movers.size());
+    for (size_t a = 0; a < movers.size(); ++a) {
+      ends[a] = vectors[movers[a]].p1;
+      flows[a] = vectors[movers[a]].p1 - vectors[movers[a]].p0;
     }
-    std::unordered_map<int, std::vector<size_t>> groups;  // root -> vector indices
-    for (size_t a = 0; a < m; ++a) groups[find(static_cast<int>(a))].push_back(movers[a]);
+    std::unordered_map<int, std::vector<size_t>> groups =
+        GroupByFlow(ends, flows, options.cluster_radius_px, options.cluster_flow_tolerance_px,
+                    options.cluster_flow_tolerance_rel);
+    for (auto& [root, members] : groups) {
+      for (size_t& k : members) k = movers[k];  // -> vector indices
+    }
     std::vector<cv::Point> points, hull;
     std::vector<double> fx, fy;
     for (const auto& [root, members] : groups) {
