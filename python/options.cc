@@ -225,6 +225,8 @@ void BindOptions(py::module_& m) {
       .def_readwrite("attached_min_road_flow_px", &G::attached_min_road_flow_px)
       .def_readwrite("attached_max_flow_fraction", &G::attached_max_flow_fraction)
       .def_readwrite("object_depth_max_height_m", &G::object_depth_max_height_m)
+      .def_readwrite("join_gate", &G::join_gate)
+      .def_readwrite("join_max_height_m", &G::join_max_height_m)
       .def_readwrite("foe_sigma_floor_px", &G::foe_sigma_floor_px)
       .def_readwrite("min_foe_distance_px", &G::min_foe_distance_px)
       .def_readwrite("ground_margin", &G::ground_margin)

@@ -36,9 +36,10 @@ double IoU(const cv::Rect& a, const cv::Rect& b) {
 // rarely alike. Returns root -> member indices (into `points`). Candidate pairs come from a grid
 // (O(n + pairs), not all n^2 pairs), visited in the order the all-pairs loop would (a
 // ascending, then b > a ascending): the same unions, the same roots.
-std::unordered_map<int, std::vector<size_t>> GroupByFlow(
-    const std::vector<Eigen::Vector2d>& points, const std::vector<Eigen::Vector2d>& flows,
-    double radius, double tol_px, double tol_rel) {
+std::unordered_map<int, std::vector<size_t>> GroupByFlow(const std::vector<Eigen::Vector2d>& points,
+                                                         const std::vector<Eigen::Vector2d>& flows,
+                                                         double radius, double tol_px,
+                                                         double tol_rel) {
   const size_t m = points.size();
   std::vector<int> parent(m);
   for (size_t a = 0; a < m; ++a) parent[a] = static_cast<int>(a);
@@ -73,6 +74,8 @@ void GeometricClassifierOptions::Check() const {
   if (!(flow_noise_px > 0.0)) fail("flow_noise_px", "must be > 0");
   if (!(flow_noise_rel >= 0.0)) fail("flow_noise_rel", "must be >= 0");
   if (!(object_depth_max_height_m > 0.0)) fail("object_depth_max_height_m", "must be > 0");
+  if (!(join_gate >= 0.0)) fail("join_gate", "must be >= 0");
+  if (!(join_max_height_m > 0.0)) fail("join_max_height_m", "must be > 0");
   if (!(attached_min_road_flow_px > 0.0)) fail("attached_min_road_flow_px", "must be > 0");
   if (!(attached_max_flow_fraction >= 0.0 && attached_max_flow_fraction < 1.0)) {
     fail("attached_max_flow_fraction", "must be in [0, 1)");
@@ -267,6 +270,11 @@ struct GeometricClassifier::Impl {
     double back = 0.0, ground = 0.0, v_par = 0.0, v_ground = 0.0, sys_ground = 0.0;
     double fast = 0.0, v_fast = 0.0, sys_fast = 0.0;
     int last_frame = -1;
+    // Object extent: decayed sum of the residual against a moving group's flow field, and its
+    // variance, over the frames the track was tested (see JoinObjects).
+    Eigen::Vector2d join = Eigen::Vector2d::Zero();
+    double v_join = 0.0;
+    int last_join_frame = -1;
   };
   std::unordered_map<std::int64_t, Accumulator> accumulators;
   static constexpr double kAccumulatorDecay = 0.85;
@@ -371,6 +379,13 @@ struct GeometricClassifier::Impl {
     return ev;
   }
 
+  // On the radial line and as fast as the road at its pixel (a vector with the ground bound).
+  bool RoadLike(const Evidence& ev) const {
+    if (!ev.has_ground || std::abs(ev.perp) > 2.0 * ev.s_perp) return false;
+    return std::abs(ev.par - ev.road) <=
+           2.0 * options.flow_noise_px + options.object_depth_road_tolerance * ev.road;
+  }
+
   // Object depth. Whatever is seen above a visible road point, in the same image column, stands
   // behind it: the road point occludes nothing of it, so the object's foot is farther along the
   // road. A static point there can flow no faster than the road does at that road point (the
@@ -391,16 +406,10 @@ struct GeometricClassifier::Impl {
     };
     std::vector<std::vector<RoadPoint>> by_bin(bins);
     auto bin_of = [&](double x) { return std::clamp(static_cast<int>(x / band), 0, bins - 1); };
-    const double noise = options.flow_noise_px;
     for (size_t j = 0; j < p0.size(); ++j) {
       const Evidence& ev = (*evidences)[j];
       if (labels[j] == VectorLabel::kOutlier || !ev.has_ground) continue;
-      // Road-like: on the radial line and as fast as the road at its pixel.
-      if (std::abs(ev.perp) > 2.0 * ev.s_perp) continue;
-      if (std::abs(ev.par - ev.road) >
-          2.0 * noise + options.object_depth_road_tolerance * ev.road) {
-        continue;
-      }
+      if (!RoadLike(ev)) continue;
       const double rho = (p0[j] - foe).norm();
       by_bin[bin_of(p0[j].x())].push_back(
           {p0[j].y(), p0[j].x(), ev.road / rho, plane.BelowHorizonPx(camera, p0[j])});
@@ -443,6 +452,145 @@ struct GeometricClassifier::Impl {
       ev.sys_fast = 0.1 * bound;
       ev.has_fast = true;
       ev.z = std::max(ev.z, ev.fast / ev.s_par);
+    }
+  }
+
+  // Object extent. The tests above decide a point by its own flow; where that flow is what a
+  // static point could have, they cannot call it moving. The top of a car ahead that keeps our
+  // speed is such a point: above the horizon nothing bounds a static point's depth, and its flow
+  // is near zero, as the far background's is. What does tell is the object it belongs to: the
+  // car's lower body is moving by the ground bound, and a rigid object's de-rotated flow is, to
+  // first order, one translation plus one expansion about a point (all its points at about one
+  // depth: d(p) = a + b (p - p_mean)). A static-labelled track that sits on the group (near its
+  // tracks, between its lowest track and join_max_height_m above the road there, within its
+  // columns) and fits that flow field this frame and over its recent frames joins the group.
+  // The summed residual is what keeps the background out: behind a car pulling away the
+  // background expands while the car contracts, and behind a car at our speed, background at
+  // 150 m flows a quarter of a pixel per frame more, which adds up. Background at which the
+  // difference stays below noise (the far horizon behind a car at exactly our speed) joins:
+  // flow cannot tell the two apart; the height cap bounds how much.
+  void JoinObjects(const std::vector<Eigen::Vector2d>& p0, const std::vector<Eigen::Vector2d>& d,
+                   const std::vector<FlowVector>& vectors, const std::vector<Evidence>& evidences,
+                   const GroundPlane& plane, double height_m, int frame,
+                   std::vector<VectorLabel>* labels, std::vector<double>* p_moving) {
+    const size_t n = p0.size();
+    std::vector<size_t> movers;
+    for (size_t i = 0; i < n; ++i) {
+      if ((*labels)[i] == VectorLabel::kMoving) movers.push_back(i);
+    }
+    if (static_cast<int>(movers.size()) < options.mask_min_tracks) return;
+    std::vector<Eigen::Vector2d> mp(movers.size()), mf(movers.size());
+    for (size_t a = 0; a < movers.size(); ++a) {
+      mp[a] = p0[movers[a]];
+      mf[a] = d[movers[a]];
+    }
+    const std::unordered_map<int, std::vector<size_t>> groups =
+        GroupByFlow(mp, mf, options.cluster_radius_px, options.cluster_flow_tolerance_px,
+                    options.cluster_flow_tolerance_rel);
+    const NeighborGrid grid(p0, options.cluster_radius_px);
+    std::vector<char> joined(n, 0);
+    std::vector<size_t> queue, near;
+    std::vector<double> ps, bs;
+    const double k = kAccumulatorDecay, k2 = k * k;
+    std::vector<int> tested(n, -1);
+    const double margin = options.mask_radius_px;
+    int group_index = -1;
+    for (const auto& [root, group] : groups) {
+      ++group_index;
+      const size_t m = group.size();
+      if (static_cast<int>(m) < options.mask_min_tracks) continue;
+      // Flow field: a = mean flow, b = expansion about the mean position (least squares).
+      Eigen::Vector2d pm = Eigen::Vector2d::Zero(), a = Eigen::Vector2d::Zero();
+      double x_lo = 1e18, x_hi = -1e18;
+      bs.clear();
+      for (size_t g : group) {
+        const size_t i = movers[g];
+        pm += p0[i];
+        a += d[i];
+        x_lo = std::min(x_lo, p0[i].x());
+        x_hi = std::max(x_hi, p0[i].x());
+        bs.push_back(plane.BelowHorizonPx(camera, p0[i]));
+      }
+      // The foot: the third-lowest track, not the lowest: one or two road tracks labelled
+      // moving next to the object would put it metres nearer and raise the height cap
+      // (measured on the crossing scene, mask F 0.451 -> 0.462).
+      const size_t foot_rank = std::min<size_t>(bs.size() - 1, 2);
+      std::nth_element(bs.begin(), bs.begin() + foot_rank, bs.end(), std::greater<double>());
+      const double b_foot = bs[foot_rank];
+      // The foot fixes the height scale; a group without one below the horizon has none.
+      if (!(b_foot > options.ground_min_below_horizon_px)) continue;
+      pm /= static_cast<double>(m);
+      a /= static_cast<double>(m);
+      double sxx = 0.0, sxd = 0.0;
+      for (size_t g : group) {
+        const size_t i = movers[g];
+        sxx += (p0[i] - pm).squaredNorm();
+        sxd += (p0[i] - pm).dot(d[i] - a);
+      }
+      const double b = sxx > 0.0 ? sxd / sxx : 0.0;
+      double res2 = 0.0, noise2 = 0.0;
+      ps.clear();
+      for (size_t g : group) {
+        const size_t i = movers[g];
+        res2 += (d[i] - a - b * (p0[i] - pm)).squaredNorm();
+        const double rel = options.flow_noise_rel * d[i].norm();
+        noise2 += options.flow_noise_px * options.flow_noise_px + rel * rel;
+        ps.push_back((*p_moving)[i]);
+      }
+      // Per-component residual variance (2m equations, 3 unknowns), and the part of it that is
+      // model error rather than the members' own noise (it applies to a joining track too).
+      const double s2_fit = m > 2 ? res2 / (2.0 * m - 3.0) : 0.0;
+      const double misfit2 = std::max(0.0, s2_fit - noise2 / m);
+      const double p_group = Median(ps);
+      // Highest a joining track may be: join_max_height_m above the road at the foot's depth
+      // (flat road: height = h (b_foot - b) / b_foot).
+      const double b_min = b_foot * (1.0 - options.join_max_height_m / height_m);
+      queue.clear();
+      for (size_t g : group) queue.push_back(movers[g]);
+      for (size_t q = 0; q < queue.size(); ++q) {
+        grid.Neighbors(queue[q], &near);
+        for (size_t j : near) {
+          if (joined[j] || (*labels)[j] != VectorLabel::kStatic || !evidences[j].usable) continue;
+          // Positively road (along the radial line, as fast as the road at its pixel, and that
+          // flow above noise): decided, not ambiguous. Beside an oncoming car the road some rows
+          // above its foot lies deeper and flows as the car's field predicts there; it is the
+          // road all the same. Near the horizon the road's flow is within noise of zero and
+          // "road-like" says nothing (a car ahead at our speed is road-like there too).
+          if (RoadLike(evidences[j]) && evidences[j].road > 2.0 * evidences[j].s_par) continue;
+          // Within the group's columns (plus the mask's disc radius: its outermost tracks are
+          // not quite its outline): beside the object is what it does not occlude.
+          if (p0[j].x() < x_lo - margin || p0[j].x() > x_hi + margin) continue;
+          // Each track is tested once per group and frame: its sums take one residual.
+          if (tested[j] == group_index) continue;
+          tested[j] = group_index;
+          const double bj = plane.BelowHorizonPx(camera, p0[j]);
+          if (bj > b_foot || bj < b_min) continue;
+          const Eigen::Vector2d res = d[j] - a - b * (p0[j] - pm);
+          const double rel = options.flow_noise_rel * d[j].norm();
+          const double s2 = options.flow_noise_px * options.flow_noise_px + rel * rel + misfit2 +
+                            s2_fit * (1.0 / m + (sxx > 0.0 ? (p0[j] - pm).squaredNorm() / sxx : 0));
+          const double gate2 = options.join_gate * options.join_gate;
+          Accumulator& acc = accumulators[vectors[j].track_id];
+          const int gap = frame - acc.last_join_frame;
+          if (acc.last_join_frame < 0 || gap > AccumulatorMaxGap()) {
+            acc.join.setZero();
+            acc.v_join = 0.0;
+          } else {
+            acc.join *= std::pow(k, gap);
+            acc.v_join *= std::pow(k2, gap);
+          }
+          acc.join += res;
+          acc.v_join += s2;
+          acc.last_join_frame = frame;
+          // 2 components: |res|^2 / s2 is chi-square with 2 degrees of freedom.
+          if (res.squaredNorm() > gate2 * s2) continue;
+          if (acc.join.squaredNorm() > gate2 * acc.v_join) continue;
+          joined[j] = 1;
+          (*labels)[j] = VectorLabel::kMoving;
+          (*p_moving)[j] = std::max((*p_moving)[j], p_group);
+          queue.push_back(j);
+        }
+      }
     }
   }
 
@@ -638,6 +786,15 @@ struct GeometricClassifier::Impl {
           r.p_moving[a] = std::min(r.p_moving[a], 0.5);
         }
       }
+    }
+
+    // The object extent's height cap is in metres: without a camera height (given, or estimated
+    // from a known speed) it has no scale, and the footage may not be from a road vehicle at
+    // all (uncalibrated fallback). Measured on the DAVIS clip with a nominal 1.5 m: F 0.184 ->
+    // 0.153, the false groups of a hand-held camera grown.
+    const std::optional<double> h_join = Height();
+    if (options.join_gate > 0.0 && scored && plane && step > 0.0 && !ego.stationary && h_join) {
+      JoinObjects(p0, d, vectors, evidences, *plane, *h_join, frame_index, &r.labels, &r.p_moving);
     }
 
     if (r.foe_ideal) {

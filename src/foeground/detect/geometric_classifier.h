@@ -75,6 +75,21 @@ struct GeometricClassifierOptions {
   // ... and only for points that, at the road point's depth, are at most this high above the
   // road (metres): higher up is what overhangs the road (trees, gantries), not what stands on it.
   double object_depth_max_height_m = 4.0;
+  // Object extent: a static-labelled track joins a group of moving tracks (grouped as for the
+  // mask, at least mask_min_tracks) when it is within cluster_radius_px of the group (or of a
+  // track that joined it), no lower than the group's lowest track and at most join_max_height_m
+  // above the road at that track's depth, within cluster_radius_px of the group's columns, and
+  // its de-rotated flow fits the group's flow field (translation + expansion, fitted to the
+  // members) within join_gate sigmas, this frame and summed over its recent frames. This is
+  // how the top of a car ahead that keeps our speed is found: near the horizon no test bounds a
+  // static point's depth, and its flow is as near zero as the far background's. Needs the
+  // camera height (given, or estimated from known_speed_kmh): off in the uncalibrated fallback.
+  // join_gate = 0: off (sigmas, >= 0).
+  double join_gate = 2.5;
+  // Metres (> 0). A car's height: measured on the synthetic scenes, 3 m let far background
+  // behind a car at our speed join (lead-vehicle precision 1.00 -> 0.74, DAVIS F -0.01), 2 m
+  // kept most of it out. The tops of vans and trucks above 2 m are left to the other tests.
+  double join_max_height_m = 2.0;
   // Road region for the scale: within this lateral offset and distance range of the road
   // ahead, metres (with a nominal 1.5 m camera height when the height is unknown).
   double road_max_lateral_m = 5.0;

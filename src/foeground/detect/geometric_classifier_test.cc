@@ -1,5 +1,6 @@
 #include "foeground/detect/geometric_classifier.h"
 
+#include <cstdio>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -15,8 +16,8 @@ namespace {
 struct World {
   Camera camera;
   double height = 1.5, fps = 20.0, speed_kmh = 40.0, yaw_rate = 0.0;
-  enum Kind { kRoad, kParked, kLead, kPedestrian, kOncoming, kCanopy, kAttached };
-  static constexpr int kNumKinds = 7;
+  enum Kind { kRoad, kParked, kLead, kPedestrian, kOncoming, kCanopy, kAttached, kLeadTop, kFar };
+  static constexpr int kNumKinds = 9;
   struct Point {
     Eigen::Vector3d X;  // world position at frame 0
     Kind kind;
@@ -28,7 +29,11 @@ struct World {
   // with_canopy: a static tree canopy 4.5..6 m above the road ahead (18..26 m), overhanging it;
   // with_attached: points fixed to the camera (a reflection in the windshield) 3 m ahead,
   // 0.4..0.6 m below it. Both are added after the others, from their own random stream.
-  explicit World(bool with_oncoming = false, bool with_canopy = false, bool with_attached = false) {
+  // with_lead_top: the lead car's top, 1.45..1.75 m above the road (above the camera: at and
+  // above the horizon), and static background 60 m ahead beside it (5..8 m to either side,
+  // 0.8..2.5 m up), from a third stream.
+  explicit World(bool with_oncoming = false, bool with_canopy = false, bool with_attached = false,
+                 bool with_lead_top = false) {
     camera.width = 1280;
     camera.height = 720;
     camera.K << 900, 0, 640, 0, 900, 380, 0, 0, 1;
@@ -61,6 +66,14 @@ struct World {
     for (int i = 0; with_attached && i < 30; ++i) {
       points.push_back({{-1.0 + 2.0 * u(rng2), 0.4 + 0.2 * u(rng2), 3.0}, kAttached});
     }
+    std::mt19937 rng3(6);
+    for (int i = 0; with_lead_top && i < 30; ++i) {
+      points.push_back({{-0.9 + 1.8 * u(rng3), height - 1.45 - 0.3 * u(rng3), 15.0}, kLeadTop});
+    }
+    for (int i = 0; with_lead_top && i < 40; ++i) {
+      const double side = i % 2 ? 1.0 : -1.0;
+      points.push_back({{side * (5.0 + 3.0 * u(rng3)), height - 0.8 - 1.7 * u(rng3), 60.0}, kFar});
+    }
   }
 
   double Step() const { return speed_kmh / 3.6 / fps; }
@@ -80,6 +93,7 @@ struct World {
   Eigen::Vector3d Position(const Point& p, int t) const {
     switch (p.kind) {
       case kLead:
+      case kLeadTop:
         return p.X + Eigen::Vector3d(0, 0, 0.95 * Step() * t);
       case kPedestrian:
         return p.X + Eigen::Vector3d(-1.5 / fps * t, 0, 0);
@@ -108,6 +122,38 @@ struct World {
     return px;
   }
 
+  // Whether static point p is hidden at frame t behind the back face of the lead or the
+  // oncoming car (a rectangle from the road up to the car's top, moving with the car): no camera
+  // sees the road through a car, and the object tests rightly rely on that.
+  bool Hidden(const Point& p, int t) const {
+    struct Face {
+      Kind kind;
+      double x_lo, x_hi, top, z;
+    };
+    bool has_top = false, has_oncoming = false;
+    for (const Point& q : points) {
+      has_top = has_top || q.kind == kLeadTop;
+      has_oncoming = has_oncoming || q.kind == kOncoming;
+    }
+    std::vector<Face> faces = {{kLead, -0.9, 0.9, has_top ? 1.75 : 1.4, 15.0}};
+    if (has_oncoming) faces.push_back({kOncoming, -3.2, -1.4, 1.4, 30.0});
+    Eigen::Vector3d c;
+    Eigen::Matrix3d R;
+    Pose(t, &c, &R);
+    const Eigen::Vector3d X = R * (Position(p, t) - c);
+    for (const Face& f : faces) {
+      const Eigen::Vector3d a = R * (Position({{f.x_lo, height - f.top, f.z}, f.kind}, t) - c);
+      const Eigen::Vector3d b = R * (Position({{f.x_hi, height, f.z}, f.kind}, t) - c);
+      if (a.z() < 1.0 || X.z() <= a.z()) continue;
+      const Eigen::Vector2d pa = (camera.K * a).hnormalized(), pb = (camera.K * b).hnormalized();
+      const Eigen::Vector2d px = (camera.K * X).hnormalized();
+      if (px.x() >= pa.x() && px.x() <= pb.x() && px.y() >= pa.y() && px.y() <= pb.y()) {
+        return true;
+      }
+    }
+    return false;
+  }
+
   std::vector<FlowVector> Vectors(int t, std::vector<Kind>* kinds, std::mt19937* rng) const {
     std::normal_distribution<double> noise(0.0, 0.2);
     std::vector<FlowVector> v;
@@ -115,6 +161,9 @@ struct World {
     for (size_t i = 0; i < points.size(); ++i) {
       const auto a = Project(points[i], t - 1), b = Project(points[i], t);
       if (!a || !b) continue;
+      const Kind k = points[i].kind;
+      const bool is_static = k == kRoad || k == kParked || k == kCanopy || k == kFar;
+      if (is_static && (Hidden(points[i], t - 1) || Hidden(points[i], t))) continue;
       FlowVector f;
       f.track_id = static_cast<std::int64_t>(i);
       f.p0 = *a + Eigen::Vector2d(noise(*rng), noise(*rng));
@@ -284,6 +333,42 @@ TEST(GeometricClassifier, CameraFixedPointsAreOutliersNotMovers) {
       EXPECT_GT(tally.Fraction(World::kLead), 0.25);  // the lead car is not one of them
     } else {
       EXPECT_GT(tally.Fraction(World::kAttached), 0.9);
+    }
+  }
+}
+
+// The top of the lead car (95 % of our speed, 15 m ahead) is at and above the horizon: no test
+// bounds a static point's depth there and its flow (~0.15 px/frame of expansion) is what far
+// background could have. Its lower body is moving by the ground bound; the top fits the
+// body's flow field and joins it (object extent, join_gate). Static background 60 m ahead beside
+// the car is outside its columns and, where near them, flows ~0.6 px/frame more than the car's
+// field predicts there: it stays out. Without the join, the top is never moving and the body's
+// upper rows (a few pixels below the horizon, where the ground bound is skipped) neither.
+TEST(GeometricClassifier, TopOfALeadCarJoinsItsBodyNotTheBackgroundBesideIt) {
+  World w(/*with_oncoming=*/false, /*with_canopy=*/false, /*with_attached=*/false,
+          /*with_lead_top=*/true);
+  for (const bool join : {true, false}) {
+    GeometricClassifierOptions o = SparseOnly();
+    if (!join) o.join_gate = 0.0;
+    std::vector<World::Kind> kinds;
+    const FrameResult r = Simulate(w, o, 14, 8, &kinds);
+    ASSERT_TRUE(r.foe.has_value()) << r.note;
+    const Tally tally = Count(r, kinds);
+    ASSERT_GT(tally.n[World::kLeadTop], 20);
+    ASSERT_GT(tally.n[World::kFar], 30);
+    std::printf("[ join %d ] lead %.2f top %.2f far %.2f road %.3f parked %.2f\n", join,
+                tally.Fraction(World::kLead), tally.Fraction(World::kLeadTop),
+                tally.Fraction(World::kFar), tally.Fraction(World::kRoad),
+                tally.Fraction(World::kParked));
+    EXPECT_LT(tally.Fraction(World::kRoad), 0.02);
+    EXPECT_LT(tally.Fraction(World::kParked), 0.05);
+    EXPECT_LT(tally.Fraction(World::kFar), 0.1);
+    if (join) {
+      // Measured 0.67: the rest fail the 2.5-sigma gate or lie outside the body's columns.
+      EXPECT_GT(tally.Fraction(World::kLeadTop), 0.5);
+      EXPECT_GT(tally.Fraction(World::kLead), 0.8);  // the body's upper rows join too
+    } else {
+      EXPECT_LT(tally.Fraction(World::kLeadTop), 0.2);
     }
   }
 }

@@ -311,10 +311,9 @@ TEST(TrackClassifier, SingleFramePairOfCorrespondences) {
 // Moving-vector F-measure on synthetic tracks (0.2 px noise, 5 % dropouts, 2 % track deaths per
 // frame), 60 frames at 20 fps, per scenario and mode. The thresholds are the measured values
 // (see the printed lines) minus a margin, not targets: the target of F >= 0.9 in
-// geometric mode is reached on crossing only (crossing 0.912, oncoming 0.859, straight 0.519,
-// lead-vehicle 0.692). The data are deterministic (fixed
-// seeds); the margin covers floating-point differences between platforms. -1 = no bound (see
-// below).
+// geometric mode is reached on crossing and lead-vehicle (crossing 0.910, lead-vehicle 0.907,
+// oncoming 0.874, straight 0.833). The data are deterministic (fixed seeds); the margin covers
+// floating-point differences between platforms.
 struct Expectation {
   const char* scenario;
   double min_f_geometric;
@@ -337,25 +336,27 @@ TEST_P(TrackClassifierScenario, MovingVectorFMeasure) {
   ASSERT_GT(geometric.tp + geometric.fn, 200) << "too few moving vectors to measure";
   EXPECT_GE(geometric.F(), e.min_f_geometric);
   EXPECT_GE(paper.F(), e.min_f_paper);
-  // Geometric mode's errors are misses, not false alarms (measured: no false positive at all).
-  EXPECT_LE(geometric.fp, 0.002 * (geometric.fp + geometric.tn));
+  // Geometric mode's errors are mostly misses, not false alarms. The false ones (measured at
+  // most 0.29 % of the static vectors, on lead-vehicle) are background within the columns of a
+  // car that keeps our speed, whose flow the object extent cannot tell from the car's.
+  EXPECT_LE(geometric.fp, 0.004 * (geometric.fp + geometric.tn));
   // Whole tracks help geometric mode everywhere it detects anything.
   EXPECT_GE(offline.F(), geometric.F() - 0.02);
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, TrackClassifierScenario,
-                         // Measured (geometric / paper): straight 0.519 / 0.028, lead-vehicle
-                         // 0.692 / 0.111, crossing 0.912 / 0.032, oncoming 0.859 / 0.227
-                         // (session 2: crossing 0.899, oncoming 0.878; the 4 % relative flow
-                         // noise costs oncoming a little, gains crossing).
-                         // Oncoming cars are caught by the object-depth test (before it: 0.000);
-                         // straight's recall is limited by its car ahead pulling away slowly
-                         // near the FOE. Paper mode flags much of the nearer static structure,
-                         // hence its low precision.
-                         ::testing::Values(Expectation{"straight", 0.45, 0.01},
-                                           Expectation{"lead-vehicle", 0.63, 0.08},
+                         // Measured (geometric / paper): straight 0.833 / 0.028, lead-vehicle
+                         // 0.907 / 0.111, crossing 0.910 / 0.032, oncoming 0.874 / 0.227
+                         // (session 3: 0.519, 0.692, 0.912, 0.859; since then track sums
+                         // survive dropouts and the object extent joins the tops of cars ahead
+                         // to their bodies). Oncoming cars are caught by the object-depth test;
+                         // straight's remaining misses are the car pulling away in its first
+                         // frames and the oncoming car 90 m out near the FOE. Paper mode flags
+                         // much of the nearer static structure, hence its low precision.
+                         ::testing::Values(Expectation{"straight", 0.80, 0.01},
+                                           Expectation{"lead-vehicle", 0.87, 0.08},
                                            Expectation{"crossing", 0.88, 0.015},
-                                           Expectation{"oncoming", 0.81, 0.18}),
+                                           Expectation{"oncoming", 0.84, 0.18}),
                          [](const auto& info) {
                            std::string n = info.param.scenario;
                            for (char& c : n) c = c == '-' ? '_' : c;
