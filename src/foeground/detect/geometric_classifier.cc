@@ -246,6 +246,7 @@ struct GeometricClassifier::Impl {
   struct Evidence {
     double z = 0.0;
     bool usable = true;
+    bool near_foe = false;            // unusable only for being too close to the FOE (finite flow)
     double perp = 0.0, s_perp = 1.0;  // signed distance off the radial line, and its sigma
     double sys_perp = 0.0;            // part of s_perp that is the same every frame (FOE error)
     double back = 0.0;                // flow toward the FOE (> 0 = backwards)
@@ -340,6 +341,7 @@ struct GeometricClassifier::Impl {
     const double rho = radial.norm();
     if (!(rho >= options.min_foe_distance_px) || !d.allFinite()) {
       ev.usable = false;
+      ev.near_foe = d.allFinite() && rho < options.min_foe_distance_px;
       return ev;
     }
     const Eigen::Vector2d e = (reversing ? -radial : radial) / rho;
@@ -550,7 +552,12 @@ struct GeometricClassifier::Impl {
       for (size_t q = 0; q < queue.size(); ++q) {
         grid.Neighbors(queue[q], &near);
         for (size_t j : near) {
-          if (joined[j] || (*labels)[j] != VectorLabel::kStatic || !evidences[j].usable) continue;
+          // Candidates: static tracks, and the outliers that are outliers only for lying too
+          // close to the FOE to have a direction (the field decides them as well as any).
+          const bool near_foe = (*labels)[j] == VectorLabel::kOutlier && evidences[j].near_foe;
+          const bool candidate =
+              ((*labels)[j] == VectorLabel::kStatic && evidences[j].usable) || near_foe;
+          if (joined[j] || !candidate) continue;
           // Positively road (along the radial line, as fast as the road at its pixel, and that
           // flow above noise): decided, not ambiguous. Beside an oncoming car the road some rows
           // above its foot lies deeper and flows as the car's field predicts there; it is the
@@ -672,6 +679,7 @@ struct GeometricClassifier::Impl {
         rep.z[i] = ev.z;
         if (!ev.usable) {
           r.labels[i] = VectorLabel::kOutlier;
+          evidences[i] = ev;  // why it is unusable (JoinObjects reads near_foe)
           continue;
         }
         if (!plane || ev.z > 2.0) continue;

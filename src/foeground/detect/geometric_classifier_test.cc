@@ -364,8 +364,9 @@ TEST(GeometricClassifier, TopOfALeadCarJoinsItsBodyNotTheBackgroundBesideIt) {
     EXPECT_LT(tally.Fraction(World::kParked), 0.05);
     EXPECT_LT(tally.Fraction(World::kFar), 0.1);
     if (join) {
-      // Measured 0.67: the rest fail the 2.5-sigma gate or lie outside the body's columns.
-      EXPECT_GT(tally.Fraction(World::kLeadTop), 0.5);
+      // Measured 1.00; 0.67 while tracks within min_foe_distance_px of the FOE (outliers:
+      // no direction) could not join, and a third of this top is that close to it.
+      EXPECT_GT(tally.Fraction(World::kLeadTop), 0.9);
       EXPECT_GT(tally.Fraction(World::kLead), 0.8);  // the body's upper rows join too
     } else {
       EXPECT_LT(tally.Fraction(World::kLeadTop), 0.2);

@@ -311,13 +311,15 @@ TEST(TrackClassifier, SingleFramePairOfCorrespondences) {
 // Moving-vector F-measure on synthetic tracks (0.2 px noise, 5 % dropouts, 2 % track deaths per
 // frame), 60 frames at 20 fps, per scenario and mode. The thresholds are the measured values
 // (see the printed lines) minus a margin, not targets: the target of F >= 0.9 in
-// geometric mode is reached on crossing and lead-vehicle (crossing 0.910, lead-vehicle 0.907,
-// oncoming 0.874, straight 0.833). The data are deterministic (fixed seeds); the margin covers
-// floating-point differences between platforms.
+// geometric mode is reached causally on crossing and lead-vehicle (crossing 0.936, lead-vehicle
+// 0.936, straight 0.879, oncoming 0.874) and offline on all four (0.963, 0.937, 0.921, 0.931). The
+// data are deterministic (fixed seeds); the margin covers floating-point differences between
+// platforms.
 struct Expectation {
   const char* scenario;
   double min_f_geometric;
   double min_f_paper;
+  double min_f_offline;  // the 0.9, held with whole tracks on every scenario
 };
 
 class TrackClassifierScenario : public ::testing::TestWithParam<Expectation> {};
@@ -342,21 +344,25 @@ TEST_P(TrackClassifierScenario, MovingVectorFMeasure) {
   EXPECT_LE(geometric.fp, 0.004 * (geometric.fp + geometric.tn));
   // Whole tracks help geometric mode everywhere it detects anything.
   EXPECT_GE(offline.F(), geometric.F() - 0.02);
+  EXPECT_GE(offline.F(), e.min_f_offline);
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, TrackClassifierScenario,
-                         // Measured (geometric / paper): straight 0.833 / 0.028, lead-vehicle
-                         // 0.907 / 0.111, crossing 0.910 / 0.032, oncoming 0.874 / 0.227
+                         // Measured (geometric / paper): straight 0.879 / 0.028, lead-vehicle
+                         // 0.936 / 0.111, crossing 0.936 / 0.032, oncoming 0.874 / 0.227
                          // (session 3: 0.519, 0.692, 0.912, 0.859; since then track sums
                          // survive dropouts and the object extent joins the tops of cars ahead
-                         // to their bodies). Oncoming cars are caught by the object-depth test;
-                         // straight's remaining misses are the car pulling away in its first
-                         // frames and the oncoming car 90 m out near the FOE. Paper mode flags
-                         // much of the nearer static structure, hence its low precision.
-                         ::testing::Values(Expectation{"straight", 0.80, 0.01},
-                                           Expectation{"lead-vehicle", 0.87, 0.08},
-                                           Expectation{"crossing", 0.88, 0.015},
-                                           Expectation{"oncoming", 0.84, 0.18}),
+                         // to their bodies, also where they are too close to the FOE for the
+                         // direction test). Oncoming cars are caught by the object-depth test;
+                         // straight's remaining misses are the car ahead in its first ten
+                         // frames and the oncoming car 90..25 m out (1-2 tracks a frame, too
+                         // few for support); oncoming's, its third car, behind the other two.
+                         // Paper mode flags much of the nearer static structure, hence its low
+                         // precision.
+                         ::testing::Values(Expectation{"straight", 0.85, 0.01, 0.9},
+                                           Expectation{"lead-vehicle", 0.9, 0.08, 0.9},
+                                           Expectation{"crossing", 0.9, 0.015, 0.9},
+                                           Expectation{"oncoming", 0.84, 0.18, 0.9}),
                          [](const auto& info) {
                            std::string n = info.param.scenario;
                            for (char& c : n) c = c == '-' ? '_' : c;
