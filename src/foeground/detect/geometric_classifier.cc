@@ -798,8 +798,8 @@ struct GeometricClassifier::Impl {
 
     // The object extent's height cap is in metres: without a camera height (given, or estimated
     // from a known speed) it has no scale, and the footage may not be from a road vehicle at
-    // all (uncalibrated fallback). Measured on the DAVIS clip with a nominal 1.5 m: F 0.184 ->
-    // 0.153, the false groups of a hand-held camera grown.
+    // all (uncalibrated fallback). Measured on the DAVIS clip with a nominal 1.5 m, `run` +
+    // `eval`: F 0.169 -> 0.157, the false groups of a hand-held camera grown.
     const std::optional<double> h_join = Height();
     if (options.join_gate > 0.0 && scored && plane && step > 0.0 && !ego.stationary && h_join) {
       JoinObjects(p0, d, vectors, evidences, *plane, *h_join, frame_index, &r.labels, &r.p_moving);

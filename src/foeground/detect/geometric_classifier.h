@@ -86,9 +86,10 @@ struct GeometricClassifierOptions {
   // camera height (given, or estimated from known_speed_kmh): off in the uncalibrated fallback.
   // join_gate = 0: off (sigmas, >= 0).
   double join_gate = 2.5;
-  // Metres (> 0). A car's height: measured on the synthetic scenes, 3 m let far background
-  // behind a car at our speed join (lead-vehicle precision 1.00 -> 0.74, DAVIS F -0.01), 2 m
-  // kept most of it out. The tops of vans and trucks above 2 m are left to the other tests.
+  // Metres (> 0). A car's height. Measured against 3 m: 3 m lets far background behind a car
+  // at our speed join (classify lead-vehicle precision 0.90 -> 0.81; mask F straight 0.59 ->
+  // 0.55, lead-vehicle 0.76 -> 0.65, crossing 0.46 -> 0.43). The tops of vans and trucks above
+  // 2 m are left to the other tests.
   double join_max_height_m = 2.0;
   // Road region for the scale: within this lateral offset and distance range of the road
   // ahead, metres (with a nominal 1.5 m camera height when the height is unknown).
