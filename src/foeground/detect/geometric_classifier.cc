@@ -327,9 +327,10 @@ struct GeometricClassifier::Impl {
   void PruneAccumulators(int frame) {
     for (auto it = accumulators.begin(); it != accumulators.end();) {
       // As TrackEvidence::Prune: kept for a vector at up to AccumulatorMaxGap() frames later.
-      it = frame - it->second.last_frame > options.evidence.forget_after_frames
-               ? accumulators.erase(it)
-               : std::next(it);
+      // A track near the FOE (an outlier) has only its object-extent sums.
+      const int last = std::max(it->second.last_frame, it->second.last_join_frame);
+      it = frame - last > options.evidence.forget_after_frames ? accumulators.erase(it)
+                                                               : std::next(it);
     }
   }
 
