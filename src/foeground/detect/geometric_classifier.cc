@@ -491,10 +491,10 @@ struct GeometricClassifier::Impl {
         GroupByFlow(mp, mf, options.cluster_radius_px, options.cluster_flow_tolerance_px,
                     options.cluster_flow_tolerance_rel);
     const NeighborGrid grid(p0, options.cluster_radius_px);
-    std::vector<char> joined(n, 0);
     std::vector<size_t> queue, near;
     std::vector<double> ps, bs;
     const double k = kAccumulatorDecay, k2 = k * k;
+    const double gate2 = options.join_gate * options.join_gate;
     std::vector<int> tested(n, -1);
     const double margin = options.mask_radius_px;
     int group_index = -1;
@@ -555,10 +555,11 @@ struct GeometricClassifier::Impl {
         for (size_t j : near) {
           // Candidates: static tracks, and the outliers that are outliers only for lying too
           // close to the FOE to have a direction (the field decides them as well as any).
+          // Movers, joined ones included, are not.
           const bool near_foe = (*labels)[j] == VectorLabel::kOutlier && evidences[j].near_foe;
           const bool candidate =
               ((*labels)[j] == VectorLabel::kStatic && evidences[j].usable) || near_foe;
-          if (joined[j] || !candidate) continue;
+          if (!candidate) continue;
           // Positively road (along the radial line, as fast as the road at its pixel, and that
           // flow above noise): decided, not ambiguous. Beside an oncoming car the road some rows
           // above its foot lies deeper and flows as the car's field predicts there; it is the
@@ -577,7 +578,6 @@ struct GeometricClassifier::Impl {
           const double rel = options.flow_noise_rel * d[j].norm();
           const double s2 = options.flow_noise_px * options.flow_noise_px + rel * rel + misfit2 +
                             s2_fit * (1.0 / m + (sxx > 0.0 ? (p0[j] - pm).squaredNorm() / sxx : 0));
-          const double gate2 = options.join_gate * options.join_gate;
           Accumulator& acc = accumulators[vectors[j].track_id];
           const int gap = frame - acc.last_join_frame;
           if (acc.last_join_frame < 0 || gap > AccumulatorMaxGap()) {
@@ -593,7 +593,6 @@ struct GeometricClassifier::Impl {
           // 2 components: |res|^2 / s2 is chi-square with 2 degrees of freedom.
           if (res.squaredNorm() > gate2 * s2) continue;
           if (acc.join.squaredNorm() > gate2 * acc.v_join) continue;
-          joined[j] = 1;
           (*labels)[j] = VectorLabel::kMoving;
           (*p_moving)[j] = std::max((*p_moving)[j], p_group);
           queue.push_back(j);
