@@ -122,10 +122,14 @@ struct World {
     return px;
   }
 
-  // Whether static point p is hidden at frame t behind the back face of the lead or the
-  // oncoming car (a rectangle from the road up to the car's top, moving with the car): no camera
-  // sees the road through a car, and the object tests rightly rely on that.
-  bool Hidden(const Point& p, int t) const {
+  // The back faces of the lead and the oncoming car at frame t, as image rectangles (from the
+  // road up to the car's top, moving with the car) and camera depths: no camera sees the road
+  // through a car, and the object tests rightly rely on that.
+  struct Occluder {
+    Eigen::Vector2d top_left, bottom_right;  // pixels
+    double depth;                            // camera z, metres
+  };
+  std::vector<Occluder> Occluders(int t) const {
     struct Face {
       Kind kind;
       double x_lo, x_hi, top, z;
@@ -140,14 +144,26 @@ struct World {
     Eigen::Vector3d c;
     Eigen::Matrix3d R;
     Pose(t, &c, &R);
-    const Eigen::Vector3d X = R * (Position(p, t) - c);
+    std::vector<Occluder> out;
     for (const Face& f : faces) {
       const Eigen::Vector3d a = R * (Position({{f.x_lo, height - f.top, f.z}, f.kind}, t) - c);
       const Eigen::Vector3d b = R * (Position({{f.x_hi, height, f.z}, f.kind}, t) - c);
-      if (a.z() < 1.0 || X.z() <= a.z()) continue;
-      const Eigen::Vector2d pa = (camera.K * a).hnormalized(), pb = (camera.K * b).hnormalized();
-      const Eigen::Vector2d px = (camera.K * X).hnormalized();
-      if (px.x() >= pa.x() && px.x() <= pb.x() && px.y() >= pa.y() && px.y() <= pb.y()) {
+      if (a.z() < 1.0) continue;
+      out.push_back({(camera.K * a).hnormalized(), (camera.K * b).hnormalized(), a.z()});
+    }
+    return out;
+  }
+
+  // Whether point p, at frame t, lies behind one of that frame's occluders.
+  bool Hidden(const Point& p, int t, const std::vector<Occluder>& occluders) const {
+    Eigen::Vector3d c;
+    Eigen::Matrix3d R;
+    Pose(t, &c, &R);
+    const Eigen::Vector3d X = R * (Position(p, t) - c);
+    const Eigen::Vector2d px = (camera.K * X).hnormalized();
+    for (const Occluder& o : occluders) {
+      if (X.z() > o.depth && px.x() >= o.top_left.x() && px.x() <= o.bottom_right.x() &&
+          px.y() >= o.top_left.y() && px.y() <= o.bottom_right.y()) {
         return true;
       }
     }
@@ -158,12 +174,13 @@ struct World {
     std::normal_distribution<double> noise(0.0, 0.2);
     std::vector<FlowVector> v;
     kinds->clear();
+    const std::vector<Occluder> before = Occluders(t - 1), now = Occluders(t);
     for (size_t i = 0; i < points.size(); ++i) {
       const auto a = Project(points[i], t - 1), b = Project(points[i], t);
       if (!a || !b) continue;
       const Kind k = points[i].kind;
       const bool is_static = k == kRoad || k == kParked || k == kCanopy || k == kFar;
-      if (is_static && (Hidden(points[i], t - 1) || Hidden(points[i], t))) continue;
+      if (is_static && (Hidden(points[i], t - 1, before) || Hidden(points[i], t, now))) continue;
       FlowVector f;
       f.track_id = static_cast<std::int64_t>(i);
       f.p0 = *a + Eigen::Vector2d(noise(*rng), noise(*rng));
