@@ -227,15 +227,18 @@ struct Classification {
   py::list results;
 };
 
-// Rows (frame, track_id, x, y) grouped into frames. Rows are taken in frame order (a stable
-// sort, so rows of one frame keep their order), which is the order ClassifyTrackSequence needs.
+// Rows (frame, track_id, x, y) or (frame, track_id, x, y, aperture_xx, aperture_xy,
+// aperture_yy) grouped into frames. Rows are taken in frame order (a stable sort, so rows of
+// one frame keep their order), which is the order ClassifyTrackSequence needs.
 std::vector<TrackFrame> TrackFramesFromRows(py::handle tracks) {
   const auto rows = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(tracks);
-  if (!rows || rows.ndim() != 2 || rows.shape(1) != 4) {
+  if (!rows || rows.ndim() != 2 || (rows.shape(1) != 4 && rows.shape(1) != 7)) {
     throw py::value_error(
-        "tracks: expected rows (frame, track_id, x, y): an N x 4 array, a list of 4-tuples or a "
-        "tracks CSV path");
+        "tracks: expected rows (frame, track_id, x, y) or (frame, track_id, x, y, aperture_xx, "
+        "aperture_xy, aperture_yy): an N x 4 or N x 7 array, a list of such tuples or a tracks "
+        "CSV path");
   }
+  const bool with_aperture = rows.shape(1) == 7;
   const auto view = rows.unchecked<2>();
   const py::ssize_t n = rows.shape(0);
   std::vector<py::ssize_t> order(n);
@@ -258,8 +261,11 @@ std::vector<TrackFrame> TrackFramesFromRows(py::handle tracks) {
   for (py::ssize_t i : order) {
     const int frame = static_cast<int>(view(i, 0));
     if (frames.empty() || frames.back().frame != frame) frames.push_back({frame, {}});
-    frames.back().points.push_back(
-        {static_cast<std::int64_t>(view(i, 1)), Eigen::Vector2d(view(i, 2), view(i, 3))});
+    TrackObservation o{static_cast<std::int64_t>(view(i, 1)),
+                       Eigen::Vector2d(view(i, 2), view(i, 3))};
+    // Validated (finite, positive definite) by TrackClassifier::AddFrame.
+    if (with_aperture) o.aperture << view(i, 4), view(i, 5), view(i, 5), view(i, 6);
+    frames.back().points.push_back(o);
   }
   return frames;
 }
@@ -406,7 +412,9 @@ void BindModule(py::module_& m) {
         py::arg("paper") = py::none(), py::arg("geometric") = py::none(),
         "Labels externally tracked points with the classifier the Detector uses (C++ "
         "TrackClassifier). tracks: rows (frame, track_id, x, y) as an N x 4 array or list, or "
-        "a tracks CSV path. A point gets a row when its track also has a point at frame - 1. "
+        "(frame, track_id, x, y, aperture_xx, aperture_xy, aperture_yy) as N x 7 (each point's "
+        "aperture, as Result.apertures), or a tracks CSV path. A point gets a row when its track "
+        "also has a point at frame - 1. "
         "offline=True gives every point of a track the track's mean p_moving.");
 }
 

@@ -229,6 +229,7 @@ void BindOptions(py::module_& m) {
       .def_readwrite("join_max_height_m", &G::join_max_height_m)
       .def_readwrite("foe_sigma_floor_px", &G::foe_sigma_floor_px)
       .def_readwrite("min_foe_distance_px", &G::min_foe_distance_px)
+      .def_readwrite("aperture_max_inflation", &G::aperture_max_inflation)
       .def_readwrite("ground_margin", &G::ground_margin)
       .def_readwrite("ground_min_below_horizon_px", &G::ground_min_below_horizon_px)
       .def_readwrite("road_max_lateral_m", &G::road_max_lateral_m)

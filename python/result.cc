@@ -111,6 +111,14 @@ Result ToPython(const FrameResult& result) {
   r.points0 = PointArray(v, [](const FlowVector& f) { return f.p0; });
   r.points = PointArray(v, [](const FlowVector& f) { return f.p1; });
   r.flows = PointArray(v, [](const FlowVector& f) { return Eigen::Vector2d(f.p1 - f.p0); });
+  py::array_t<double> apertures(std::vector<py::ssize_t>{n, 3});
+  auto a = apertures.mutable_unchecked<2>();
+  for (py::ssize_t i = 0; i < n; ++i) {
+    a(i, 0) = v[i].aperture(0, 0);
+    a(i, 1) = v[i].aperture(0, 1);
+    a(i, 2) = v[i].aperture(1, 1);
+  }
+  r.apertures = apertures;
   if (!result.mask.empty()) {
     r.mask = NumpyFromMat(result.mask.isContinuous() ? result.mask : result.mask.clone());
   } else {
@@ -154,6 +162,9 @@ void BindResult(py::module_& m) {
       .def_readonly("points", &Result::points,
                     "float64 (N, 2): each vector's end in this frame, pixels")
       .def_readonly("flows", &Result::flows, "float64 (N, 2): points - points0")
+      .def_readonly("apertures", &Result::apertures,
+                    "float64 (N, 3): (xx, xy, yy) of each end point's aperture, the shape of its "
+                    "position uncertainty relative to a corner's (identity (1, 0, 1) when unknown)")
       .def_readonly("labels", &Result::labels,
                     "uint8 (N,): 0 static, 1 moving, 2 outlier (LABEL_NAMES[label])")
       .def_readonly("p_moving", &Result::p_moving,

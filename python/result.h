@@ -20,7 +20,7 @@ struct Result {
   pybind11::object estimated_camera_height_m;
   bool contracting = false;
   bool stationary = false;
-  pybind11::array track_ids, points0, points, flows, labels, p_moving;
+  pybind11::array track_ids, points0, points, flows, apertures, labels, p_moving;
   pybind11::array mask;
   pybind11::list objects;
   std::string note;

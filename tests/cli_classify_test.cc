@@ -87,21 +87,39 @@ class CliClassifyTest : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
 
-  // Runs `run` on the first 15 frames, then `classify` on its tracks; returns both.
+  // Runs `run --write-tracks` on the first 15 frames, then `classify` on the tracks.csv it
+  // wrote; returns both. Also checks that tracks.csv holds exactly the points of vectors.csv,
+  // in the order WriteTracks rebuilds them, plus each point's aperture.
   void RunAndClassify(const std::string& run_flags, const std::string& classify_flags,
                       std::vector<VectorRow>* vectors,
                       std::vector<std::vector<std::string>>* labels) {
     const fs::path out = dir_ / "run";
     fs::remove_all(out);
-    const CommandResult run =
-        RunCli("run " + kSample + "/test_video.mp4 --calib " + kCalib +
-               " --max-frames 15 --no-video --out " + out.string() + " " + run_flags);
+    const CommandResult run = RunCli("run " + kSample + "/test_video.mp4 --calib " + kCalib +
+                                     " --max-frames 15 --no-video --write-tracks --out " +
+                                     out.string() + " " + run_flags);
     ASSERT_EQ(run.exit_code, 0) << run.stderr_text;
     *vectors = ReadVectors(out / "vectors.csv");
     ASSERT_GT(vectors->size(), 1000u);
-    WriteTracks(*vectors, dir_ / "tracks.csv");
+    WriteTracks(*vectors, dir_ / "from_vectors.csv");
+    std::ifstream written(out / "tracks.csv"), rebuilt(dir_ / "from_vectors.csv");
+    std::string a, b;
+    std::getline(written, a);
+    std::getline(rebuilt, b);
+    EXPECT_EQ(a, "frame,track_id,x,y,aperture_xx,aperture_xy,aperture_yy");
+    int rows = 0, anisotropic = 0;
+    while (std::getline(rebuilt, b)) {
+      ASSERT_TRUE(std::getline(written, a)) << "tracks.csv ends early, before: " << b;
+      const std::vector<std::string> fa = SplitCsv(a), fb = SplitCsv(b);
+      ASSERT_EQ(fa.size(), 7u) << a;
+      ASSERT_EQ(std::vector<std::string>(fa.begin(), fa.begin() + 4), fb) << "row " << rows;
+      anisotropic += fa[4] != "1" || fa[5] != "0" || fa[6] != "1";
+      ++rows;
+    }
+    EXPECT_FALSE(std::getline(written, a)) << "tracks.csv has more rows: " << a;
+    EXPECT_GT(anisotropic, rows / 2);  // real windows are never exactly isotropic
     const CommandResult cls =
-        RunCli("classify --tracks " + (dir_ / "tracks.csv").string() + " --calib " + kCalib +
+        RunCli("classify --tracks " + (out / "tracks.csv").string() + " --calib " + kCalib +
                " --out " + (dir_ / "labels.csv").string() + " " + classify_flags);
     ASSERT_EQ(cls.exit_code, 0) << cls.stderr_text;
     std::ifstream in(dir_ / "labels.csv");

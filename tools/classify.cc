@@ -86,7 +86,9 @@ void RegisterClassify(CLI::App& app) {
       "classify", "Label externally tracked points (frame,track_id,x,y) static / moving");
   cmd->footer(
       "Input CSV: header frame,track_id,x,y; x, y in pixels of the original (distorted) image;\n"
-      "rows sorted by frame. Output CSV: frame,track_id,label,p_moving, one row per point whose\n"
+      "rows sorted by frame. Or frame,track_id,x,y,aperture_xx,aperture_xy,aperture_yy: each\n"
+      "point's aperture too (as run --write-tracks writes them). Output CSV: "
+      "frame,track_id,label,p_moving, one row per point whose\n"
       "track also has a point at frame-1. Causal by default (a frame's labels use frames up to\n"
       "it only); --offline gives every point of a track the track's mean p_moving.\n"
       "\n"

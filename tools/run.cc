@@ -67,6 +67,7 @@ struct RunArgs {
   std::string out;
   bool no_video = false;
   bool overwrite = false;
+  bool write_tracks = false;
   bool overlay_png = false;
   bool no_dense = false;
   std::string ignore_mask;
@@ -84,8 +85,8 @@ constexpr int kPipelineQueueFrames = 2;
 // --overwrite, which removes exactly the files a run writes (nothing else in the directory).
 void PrepareOutputDirectory(const std::string& out, bool overwrite) {
   namespace fs = std::filesystem;
-  static const char* const kOutputs[] = {"frames.jsonl", "vectors.csv", "overlay.mp4", "masks",
-                                         "overlay"};
+  static const char* const kOutputs[] = {"frames.jsonl", "vectors.csv", "tracks.csv",
+                                         "overlay.mp4",  "masks",       "overlay"};
   std::error_code ec;
   if (!fs::exists(out, ec)) return;
   if (!fs::is_directory(out, ec)) throw UsageError(out + ": exists and is not a directory");
@@ -160,6 +161,7 @@ void Run(const RunArgs& args) {
   RunWriterOptions wopt;
   wopt.write_video = !args.no_video;
   wopt.write_overlay_png = args.overlay_png;
+  wopt.write_tracks = args.write_tracks;
   wopt.video_fps = fps.value_or(25.0);
   wopt.mode = DetectionModeName(options.mode);
   // Pipelined (the default): decoding, processing and writing overlap on three threads, the
@@ -249,6 +251,8 @@ void RegisterRun(CLI::App& app) {
   cmd->add_flag("--no-dense", args->no_dense,
                 "Geometric mode: masks from the moving tracks only, no dense flow (same labels)");
   cmd->add_flag("--overlay-png", args->overlay_png, "Also write overlay/%06d.png per frame");
+  cmd->add_flag("--write-tracks", args->write_tracks,
+                "Also write tracks.csv: the tracked points, in the input format of classify");
   cmd->add_option("--ignore-mask", args->ignore_mask,
                   "8-bit image of the frame size; non-zero pixels are never tracked (e.g. hood)");
   cmd->add_option("--max-frames", args->max_frames, "Stop after this many frames (0 = all)")

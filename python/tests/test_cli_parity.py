@@ -102,20 +102,24 @@ def test_classify_reproduces_the_detectors_labels(python_run):
     # shapes the masks, never the labels). Each frame's points go in the order of the
     # Detector's vectors (RANSAC sees the vectors in that order), then the points whose track
     # starts there.
+    # Each point carries the aperture of the vector that ends at it (the identity for a new
+    # feature): without them the geometric labels differ.
     rows, seen = [], set()
+    identity = np.array([[1.0, 0.0, 1.0]])
 
-    def add(frame, ids, points):
-        for i, p in zip(ids, points):
+    def add(frame, ids, points, apertures):
+        for i, p, a in zip(ids, points, apertures):
             if (frame, i) not in seen:
                 seen.add((frame, i))
-                rows.append((frame, i, *p))
+                rows.append((frame, i, *p, *a))
 
     for r, after in zip(python_run[1:], python_run[2:] + [None]):
         if r.frame == 1:
-            add(0, r.track_ids, r.points0)
-        add(r.frame, r.track_ids, r.points)
+            add(0, r.track_ids, r.points0, identity.repeat(len(r.track_ids), 0))
+        add(r.frame, r.track_ids, r.points, r.apertures)
         if after is not None:
-            add(r.frame, after.track_ids, after.points0)
+            add(r.frame, after.track_ids, after.points0,
+                identity.repeat(len(after.track_ids), 0))
     # Rows need not be sorted: they are taken in frame order, each frame's in the given order.
     rows.sort(key=lambda row: -row[0])
     c = foeground.classify(np.array(rows), CALIB)

@@ -32,6 +32,12 @@ struct FlowVector {
   // Observed positions in the input image (distorted pixels) in frames t-1 and t.
   Eigen::Vector2d p0 = Eigen::Vector2d::Zero();
   Eigen::Vector2d p1 = Eigen::Vector2d::Zero();
+  // Shape of p1's position uncertainty relative to an isotropic corner's: lambda_max(G) G^-1
+  // for the gradient structure tensor G of the tracking window at p1. The identity for a
+  // corner; along an edge it grows as lambda_max / lambda_min, for there the window cannot
+  // measure motion (the aperture problem) and a track slides. Symmetric, eigenvalues >= 1.
+  // The identity when unknown (bare correspondences, external tracks without it).
+  Eigen::Matrix2d aperture = Eigen::Matrix2d::Identity();
 };
 
 }  // namespace foeground

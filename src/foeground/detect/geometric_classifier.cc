@@ -99,6 +99,7 @@ void GeometricClassifierOptions::Check() const {
   if (!(dense_min_texture >= 0.0)) fail("dense_min_texture", "must be >= 0");
   if (mask_radius_px < 1) fail("mask_radius_px", "must be >= 1");
   if (min_object_area_px < 0) fail("min_object_area_px", "must be >= 0");
+  if (!(aperture_max_inflation >= 1.0)) fail("aperture_max_inflation", "must be >= 1");
   if (min_support_tracks < 0) fail("min_support_tracks", "must be >= 0");
   if (!(support_radius_px >= 0.0)) fail("support_radius_px", "must be >= 0");
   if (dense_min_tracks < 1) fail("dense_min_tracks", "must be >= 1");
@@ -336,7 +337,8 @@ struct GeometricClassifier::Impl {
 
   Evidence Score(const Eigen::Vector2d& p0, const Eigen::Vector2d& d, const Eigen::Vector2d& foe,
                  bool reversing, double sigma_foe, double noise, const GroundPlane* plane,
-                 double step, double max_ground_flow = 1e9) const {
+                 double step, double max_ground_flow = 1e9,
+                 const Eigen::Matrix2d& aperture = Eigen::Matrix2d::Identity()) const {
     Evidence ev;
     const Eigen::Vector2d radial = p0 - foe;
     const double rho = radial.norm();
@@ -351,9 +353,15 @@ struct GeometricClassifier::Impl {
     // frames; coarse pyramid levels carry the match): a relative term on top of the floor.
     const double rel = options.flow_noise_rel * d.norm();
     noise = std::sqrt(noise * noise + rel * rel);
+    // Across the radial line the noise grows with the tracking window's aperture there (see
+    // aperture_max_inflation); e_perp' A e_perp is 1 for a corner.
+    const Eigen::Vector2d e_perp(-e.y(), e.x());
+    const double inflation =
+        std::clamp(e_perp.dot(aperture * e_perp), 1.0, options.aperture_max_inflation);
+    const double noise_perp2 = noise * noise * inflation;
     ev.perp = Cross(e, d);
     ev.sys_perp = d.norm() * sigma_foe / rho;
-    ev.s_perp = std::sqrt(noise * noise + ev.sys_perp * ev.sys_perp);
+    ev.s_perp = std::sqrt(noise_perp2 + ev.sys_perp * ev.sys_perp);
     ev.back = -d_par;
     ev.par = d_par;
     ev.s_par = noise;
@@ -674,8 +682,8 @@ struct GeometricClassifier::Impl {
       const Eigen::Vector3d lateral_axis =
           plane ? plane->direction.cross(plane->normal).normalized() : Eigen::Vector3d::UnitX();
       for (size_t i = 0; i < n; ++i) {
-        const Evidence ev =
-            Score(p0[i], d[i], foe, ego.reversing, sigma_foe, options.flow_noise_px, nullptr, 0.0);
+        const Evidence ev = Score(p0[i], d[i], foe, ego.reversing, sigma_foe, options.flow_noise_px,
+                                  nullptr, 0.0, 1e9, vectors[i].aperture);
         rep.z[i] = ev.z;
         if (!ev.usable) {
           r.labels[i] = VectorLabel::kOutlier;
@@ -736,7 +744,7 @@ struct GeometricClassifier::Impl {
       for (size_t i = 0; i < n; ++i) {
         if (r.labels[i] == VectorLabel::kOutlier) continue;
         evidences[i] = Score(p0[i], d[i], foe, ego.reversing, sigma_foe, options.flow_noise_px,
-                             plane ? &*plane : nullptr, step);
+                             plane ? &*plane : nullptr, step, 1e9, vectors[i].aperture);
         rep.z[i] = evidences[i].z;
         if (!evidences[i].usable) r.labels[i] = VectorLabel::kOutlier;
       }

@@ -53,6 +53,17 @@ struct GeometricClassifierOptions {
   double foe_sigma_floor_px = 3.0;
   // Vectors closer than this to the FOE have no usable direction: labelled outlier (pixels).
   double min_foe_distance_px = 15.0;
+  // Aperture (FlowVector::aperture): the direction test's flow noise variance is multiplied by
+  // the aperture's extent across the radial line, at most by this factor (>= 1; 1 = off). A
+  // track on an edge slides along it, and on an edge that is not radial (a building's vertical
+  // outline beside the FOE) the slide reads as flow off the radial line. Only the direction
+  // test: the ground bound and object depth compare the radial component, and an oncoming car's
+  // tracks near the horizon sit on its horizontal outlines, whose slide direction is the radial
+  // one there (inflating the radial noise too cost `oncoming` mask F 0.455 -> 0.403). Measured
+  // on the 9 synthetic scenarios: mask F mean 0.557 -> 0.562 (cap 4), 0.564 (30; the same for
+  // any larger cap, since while driving the tracker drops windows whose eigenvalue ratio is
+  // above 1 / Pipeline's moving_min_corner_ratio = 40).
+  double aperture_max_inflation = 30.0;
   // Ground bound: a static point's radial flow must be >= (1 - ground_margin) x the road's.
   // The margin absorbs the scale's uncertainty and road slope (0..1).
   double ground_margin = 0.3;

@@ -391,6 +391,68 @@ TEST(GeometricClassifier, TopOfALeadCarJoinsItsBodyNotTheBackgroundBesideIt) {
   }
 }
 
+// The aperture problem: tracks on a building's vertical outline (static, 6 m right of us,
+// 30..40 m ahead, 0..8 m up) slide along it, here 0.8 px down every frame, so their flow is
+// off the radial line by most of that. With their windows' aperture (elongated along y, as the
+// tracker measures on such an edge) the direction test expects that noise and they stay static;
+// as corners (identity aperture) the same vectors read as moving. The rest of the world is
+// unaffected either way.
+TEST(GeometricClassifier, TracksSlidingAlongAnEdgeAreNotMovingGivenTheirAperture) {
+  const World w;
+  std::vector<World::Point> edge;
+  std::mt19937 rng_edge(8);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int i = 0; i < 30; ++i) {
+    edge.push_back(
+        {{6.0, w.height - 8.0 * u(rng_edge), 30.0 + 10.0 * u(rng_edge)}, World::kParked});
+  }
+  Eigen::Matrix2d along_y;
+  along_y << 1.0, 0.0, 0.0, 40.0;
+  for (const bool with_aperture : {false, true}) {
+    GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, SparseOnly());
+    std::mt19937 rng(9);
+    std::vector<World::Kind> kinds;
+    FrameResult r;
+    size_t first_edge = 0;
+    for (int t = 1; t <= 10; ++t) {
+      std::vector<FlowVector> v = w.Vectors(t, &kinds, &rng);
+      first_edge = v.size();
+      for (size_t j = 0; j < edge.size(); ++j) {
+        const auto a = w.Project(edge[j], t - 1), b = w.Project(edge[j], t);
+        if (!a || !b) continue;
+        FlowVector f;
+        f.track_id = 100000 + static_cast<std::int64_t>(j);
+        f.p0 = *a;
+        f.p1 = *b + Eigen::Vector2d(0.0, 0.8);
+        if (with_aperture) f.aperture = along_y;
+        v.push_back(f);
+      }
+      r = c.Classify(t, v, {}, {});
+    }
+    ASSERT_TRUE(r.foe.has_value()) << r.note;
+    int n = 0, moving = 0;
+    for (size_t i = first_edge; i < r.vectors.size(); ++i) {
+      ++n;
+      moving += r.labels[i] == VectorLabel::kMoving;
+    }
+    ASSERT_GT(n, 20);
+    const Tally tally = Count(r, kinds);
+    std::printf("[ aperture ] %-5s edge moving %d / %d, road %.3f, lead %.2f\n",
+                with_aperture ? "on" : "off", moving, n, tally.Fraction(World::kRoad),
+                tally.Fraction(World::kLead));
+    // Measured 0 / 30 and 21 / 30 (the slide is off the radial line by 0.8 px times the sine
+    // of the angle between the radial line and the edge: least for the edge points farthest
+    // above and below the horizon).
+    if (with_aperture) {
+      EXPECT_LE(moving, 0.1 * n);
+    } else {
+      EXPECT_GE(moving, 0.6 * n);
+    }
+    EXPECT_LT(tally.Fraction(World::kRoad), 0.02);
+    EXPECT_GT(tally.Fraction(World::kLead), 0.25);
+  }
+}
+
 TEST(GeometricClassifier, StoppedVehicleUsesStaticCameraLogic) {
   World w;
   w.speed_kmh = 0.0;

@@ -64,6 +64,13 @@ FrameResult TrackClassifier::AddFrame(int frame, const std::vector<TrackObservat
       throw std::invalid_argument("frame " + std::to_string(frame) + ", track " +
                                   std::to_string(o.track_id) + ": position is not finite");
     }
+    const Eigen::Matrix2d& a = o.aperture;
+    if (!(a.allFinite() && a(0, 1) == a(1, 0) && a(0, 0) > 0.0 &&
+          a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0) > 0.0)) {
+      throw std::invalid_argument("frame " + std::to_string(frame) + ", track " +
+                                  std::to_string(o.track_id) +
+                                  ": aperture is not a finite symmetric positive definite matrix");
+    }
     if (!s.current.emplace(o.track_id, o.p).second) {
       throw std::invalid_argument("frame " + std::to_string(frame) + ": track " +
                                   std::to_string(o.track_id) + " appears twice");
@@ -82,6 +89,7 @@ FrameResult TrackClassifier::AddFrame(int frame, const std::vector<TrackObservat
       v.track_id = o.track_id;
       v.p0 = it->second;
       v.p1 = o.p;
+      v.aperture = o.aperture;
       vectors.push_back(v);
     }
   }

@@ -44,6 +44,11 @@ struct TrackClassifierOptions {
 struct TrackObservation {
   std::int64_t track_id = -1;
   Eigen::Vector2d p = Eigen::Vector2d::Zero();
+  // Optional: the shape of this position's uncertainty relative to an isotropic corner's, as
+  // FlowVector::aperture (lambda_max(G) G^-1 of the tracking window's structure tensor G;
+  // symmetric positive definite). It becomes the aperture of the vector that ends here. The
+  // identity (the default) when the front end does not know it.
+  Eigen::Matrix2d aperture = Eigen::Matrix2d::Identity();
 };
 
 // All tracked points of one frame.
@@ -70,7 +75,8 @@ class TrackClassifier {
   // frame. The first frame fed (or the first after Reset) has no vectors and is not
   // classified: its result has no vectors and note "first frame: no flow", as in Pipeline.
   // Throws std::invalid_argument for a frame not after the previous one, a duplicate
-  // track_id within the frame, or a non-finite position.
+  // track_id within the frame, a non-finite position, or an aperture that is not a finite
+  // symmetric positive definite matrix.
   FrameResult AddFrame(int frame, const std::vector<TrackObservation>& points);
 
   // Forgets the previous frame and all temporal state.

@@ -15,11 +15,20 @@
 namespace foeground {
 
 namespace {
-// Smaller over larger eigenvalue of the gradient structure tensor in the (2r+1)^2 window
+// The gradient structure tensor G = sum [gx^2 gx gy; gx gy gy^2] over the (2r+1)^2 window
 // around p (clipped to the image), from the pyramid's Scharr derivative image (CV_16SC2, level
-// 0 of a pyramid built with derivatives). 1 = isotropic corner,
-// 0 = a straight edge (the aperture problem: the flow along it is not measured).
-double CornerRatio(const cv::Mat& deriv, const cv::Point2f& p, int r) {
+// 0 of a pyramid built with derivatives), as the window's aperture (FlowVector::aperture:
+// lambda_max G^-1, eigenvalue ratio capped at kMaxApertureRatio) and its corner ratio
+// (lambda_min / lambda_max: 1 = isotropic corner, 0 = a straight edge, along which the flow is
+// not measured).
+constexpr double kMaxApertureRatio = 1e4;
+
+struct WindowShape {
+  double corner_ratio = 0.0;
+  Eigen::Matrix2d aperture = Eigen::Matrix2d::Identity();
+};
+
+WindowShape ShapeOfWindow(const cv::Mat& deriv, const cv::Point2f& p, int r) {
   const int cx = cvRound(p.x), cy = cvRound(p.y);
   const int x0 = std::max(0, cx - r), x1 = std::min(deriv.cols - 1, cx + r);
   const int y0 = std::max(0, cy - r), y1 = std::min(deriv.rows - 1, cy + r);
@@ -33,11 +42,29 @@ double CornerRatio(const cv::Mat& deriv, const cv::Point2f& p, int r) {
       c += gy * gy;
     }
   }
+  WindowShape shape;
   const double tr = a + c;
-  if (!(tr > 0.0)) return 0.0;
+  if (!(tr > 0.0)) {
+    // No gradient at all: nothing is measured in any direction.
+    shape.aperture *= kMaxApertureRatio;
+    return shape;
+  }
   const double disc = std::sqrt(std::max(0.0, 0.25 * (a - c) * (a - c) + b * b));
   const double l1 = 0.5 * tr + disc, l2 = 0.5 * tr - disc;
-  return l2 / l1;
+  shape.corner_ratio = l2 / l1;
+  // Unit eigenvector of the smaller eigenvalue (the edge's direction): of the two candidate
+  // forms, the one that is not degenerate.
+  const Eigen::Vector2d u(b, l2 - a), v(l2 - c, b);
+  const Eigen::Vector2d w = u.squaredNorm() >= v.squaredNorm() ? u : v;
+  if (w.squaredNorm() > 0.0) {
+    const Eigen::Vector2d e = w.normalized();
+    const double ratio = l2 > l1 / kMaxApertureRatio ? l1 / l2 : kMaxApertureRatio;
+    // Element by element: ((r - 1) e) e' would round its two off-diagonal terms differently.
+    const double k = ratio - 1.0;
+    const double off = k * e.x() * e.y();
+    shape.aperture << 1.0 + k * e.x() * e.x(), off, off, 1.0 + k * e.y() * e.y();
+  }
+  return shape;
 }
 }  // namespace
 
@@ -194,14 +221,17 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
       const cv::Point2f& q = forward_[i];
       // An edge-like window measures only the flow across the edge; along it LK slides, and
       // the slid track reads as off-radial or slower than the road.
-      if (options_.min_corner_ratio > 0.0 &&
-          CornerRatio(pyramid_[1], q, window.width / 2) < options_.min_corner_ratio) {
+      const WindowShape shape = ShapeOfWindow(pyramid_[1], q, window.width / 2);
+      if (options_.min_corner_ratio > 0.0 && shape.corner_ratio < options_.min_corner_ratio) {
         continue;
       }
       FlowVector v;
       v.track_id = ids_[i];
       v.p0 = ToInputPixels(points_[i]);
       v.p1 = ToInputPixels(q);
+      // A direction, not a length: the same in the input's pixels when tracking on a copy
+      // downscaled by the same factor in x and y (to within the rounding of the size).
+      v.aperture = shape.aperture;
       vectors_.push_back(v);
       // kept <= i: compacting in place never overwrites a track still to be read.
       velocities_[kept] = q - points_[i];

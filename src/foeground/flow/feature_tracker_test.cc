@@ -3,6 +3,7 @@
 #include <map>
 
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -207,9 +208,8 @@ TEST(FeatureTracker, PriorityRegionsAreInInputPixelsWhenDownscaled) {
   EXPECT_LE(inside, o.priority_max_features + 2);
 }
 
-// An edge-like window is dropped when min_corner_ratio asks for it; corners stay.
-TEST(FeatureTracker, MinCornerRatioDropsEdgeTracks) {
-  // Left half: a vertical step edge (x = 160) with a faint texture; right half: texture.
+// Left half: a vertical step edge (x = 160) with a faint texture; right half: texture.
+cv::Mat EdgeAndTexture() {
   cv::Mat a = Texture(640, 360, 9);
   cv::Mat faint;
   a(cv::Rect(0, 0, 320, 360)).convertTo(faint, CV_8U, 0.04);
@@ -218,6 +218,12 @@ TEST(FeatureTracker, MinCornerRatioDropsEdgeTracks) {
   left(cv::Rect(160, 0, 160, 360)).setTo(200);
   cv::GaussianBlur(left, left, cv::Size(0, 0), 1.5);
   left += faint;
+  return a;
+}
+
+// An edge-like window is dropped when min_corner_ratio asks for it; corners stay.
+TEST(FeatureTracker, MinCornerRatioDropsEdgeTracks) {
+  const cv::Mat a = EdgeAndTexture();
   FeatureTrackerOptions o;
   o.min_eigenvalue = 0.0;  // let the detector pick points on the edge
   o.quality_level = 1e-4;
@@ -238,6 +244,37 @@ TEST(FeatureTracker, MinCornerRatioDropsEdgeTracks) {
   EXPECT_GT(edge_off, 5);
   EXPECT_EQ(edge_on, 0);
   EXPECT_GT(texture_on, 0.95 * texture_off);
+}
+
+// Every vector carries its window's aperture: elongated along a straight edge (the vertical
+// step edge: large along y, about 1 across it), close to the identity on texture; symmetric,
+// eigenvalues >= 1.
+TEST(FeatureTracker, ApertureIsElongatedAlongAnEdgeAndRoundOnTexture) {
+  const cv::Mat a = EdgeAndTexture();
+  FeatureTrackerOptions o;
+  o.min_eigenvalue = 0.0;
+  o.quality_level = 1e-4;
+  FeatureTracker tracker(o);
+  tracker.Track(a);
+  int edge = 0, texture = 0;
+  for (const FlowVector& f : tracker.Track(Shift(a, 0.0, 2.0))) {
+    const Eigen::Matrix2d& m = f.aperture;
+    ASSERT_TRUE(m.allFinite());
+    EXPECT_EQ(m(0, 1), m(1, 0));
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(m);
+    EXPECT_GE(eig.eigenvalues()(0), 1.0 - 1e-9);
+    if (std::abs(f.p1.x() - 160.0) <= 3.0 && f.p1.y() > 20 && f.p1.y() < 340) {
+      ++edge;
+      // Along the edge (y) at least 20 times the corner's variance, across it about 1.
+      EXPECT_GT(m(1, 1), 20.0) << f.p1.transpose();
+      EXPECT_LT(m(0, 0), 1.5) << f.p1.transpose();
+    } else if (f.p1.x() > 340) {
+      ++texture;
+      EXPECT_LT(eig.eigenvalues()(1), 10.0) << f.p1.transpose();
+    }
+  }
+  EXPECT_GT(edge, 5);
+  EXPECT_GT(texture, 50);
 }
 
 // The selection on a precomputed eigenvalue image is goodFeaturesToTrack's, corner for corner

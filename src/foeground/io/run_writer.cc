@@ -1,5 +1,6 @@
 #include "foeground/io/run_writer.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -20,6 +21,7 @@ namespace {
 
 constexpr const char* kFramesTmp = "frames.jsonl.tmp";
 constexpr const char* kVectorsTmp = "vectors.csv.tmp";
+constexpr const char* kTracksTmp = "tracks.csv.tmp";
 // OpenCV picks the container from the extension, so the temporary name must end in .mp4.
 constexpr const char* kVideoTmp = "overlay.tmp.mp4";
 
@@ -157,6 +159,11 @@ RunWriter::RunWriter(const std::string& out_dir, cv::Size frame_size,
   vectors_.open(Path(kVectorsTmp), std::ios::trunc);
   if (!frames_ || !vectors_) throw std::runtime_error(dir_ + ": output directory is not writable");
   vectors_ << "frame,track_id,x0,y0,x1,y1,label\n";
+  if (options_.write_tracks) {
+    tracks_.open(Path(kTracksTmp), std::ios::trunc);
+    if (!tracks_) throw std::runtime_error(dir_ + ": output directory is not writable");
+    tracks_ << "frame,track_id,x,y,aperture_xx,aperture_xy,aperture_yy\n";
+  }
   if (options_.write_video) {
     video_.open(Path(kVideoTmp), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'),
                 options_.video_fps, size_, true);
@@ -200,10 +207,12 @@ RunWriter::~RunWriter() {
   // Abandoned (an exception unwound past us): remove the temporaries, never rename them.
   frames_.close();
   vectors_.close();
+  tracks_.close();
   video_.release();
   std::error_code ec;
   fs::remove(Path(kFramesTmp), ec);
   fs::remove(Path(kVectorsTmp), ec);
+  fs::remove(Path(kTracksTmp), ec);
   fs::remove(Path(kVideoTmp), ec);
 }
 
@@ -255,6 +264,7 @@ void RunWriter::WriteNow(const cv::Mat& frame, const FrameResult& r) {
     row += '\n';
     vectors_ << row;
   }
+  if (options_.write_tracks) WriteTracks(r);
   CheckStreams();
   if (options_.write_masks) {
     char name[32];
@@ -280,11 +290,57 @@ void RunWriter::WriteNow(const cv::Mat& frame, const FrameResult& r) {
   }
 }
 
+namespace {
+void AppendNumber(double value, std::string* row) {
+  char num[32];
+  const auto res = std::to_chars(num, num + sizeof(num), value);
+  *row += ',';
+  row->append(num, res.ptr);
+}
+
+void AppendTrackRow(int frame, std::int64_t id, const Eigen::Vector2d& p,
+                    const Eigen::Matrix2d& aperture, std::string* rows) {
+  *rows += std::to_string(frame) + ',' + std::to_string(id);
+  for (double c : {p.x(), p.y(), aperture(0, 0), aperture(0, 1), aperture(1, 1)}) {
+    AppendNumber(c, rows);
+  }
+  *rows += '\n';
+}
+}  // namespace
+
+void RunWriter::WriteTracks(const FrameResult& r) {
+  // The previous frame's rows, completed by the features born there: the start points of this
+  // frame's vectors whose track had no vector then (rows in the order classify's own test
+  // rebuilds them: the vectors' end points, then the births). Consecutive frames only: after
+  // a gap nothing chains.
+  if (tracks_frame_ >= 0) {
+    if (r.frame_index == tracks_frame_ + 1) {
+      std::sort(tracks_ids_.begin(), tracks_ids_.end());
+      for (const FlowVector& v : r.vectors) {
+        if (!std::binary_search(tracks_ids_.begin(), tracks_ids_.end(), v.track_id)) {
+          AppendTrackRow(tracks_frame_, v.track_id, v.p0, Eigen::Matrix2d::Identity(),
+                         &tracks_rows_);
+        }
+      }
+    }
+    tracks_ << tracks_rows_;
+  }
+  tracks_rows_.clear();
+  tracks_ids_.clear();
+  for (const FlowVector& v : r.vectors) {
+    AppendTrackRow(r.frame_index, v.track_id, v.p1, v.aperture, &tracks_rows_);
+    tracks_ids_.push_back(v.track_id);
+  }
+  tracks_frame_ = r.frame_index;
+}
+
 void RunWriter::CheckStreams() const {
   if (!frames_)
     throw std::runtime_error(Path("frames.jsonl") + ": write failed (" + StreamError() + ")");
   if (!vectors_)
     throw std::runtime_error(Path("vectors.csv") + ": write failed (" + StreamError() + ")");
+  if (options_.write_tracks && !tracks_)
+    throw std::runtime_error(Path("tracks.csv") + ": write failed (" + StreamError() + ")");
 }
 
 // cv::VideoWriter reports no write error: on a full disk it leaves a file cut short, without
@@ -312,6 +368,11 @@ void RunWriter::Finish() {
   }
   ThrowIfFailed();
   // Nothing is renamed until every file is known complete: one failure leaves no result file.
+  if (options_.write_tracks) {
+    tracks_ << tracks_rows_;  // the last frame: no births known
+    tracks_rows_.clear();
+    tracks_.close();
+  }
   frames_.close();
   vectors_.close();
   CheckStreams();
@@ -321,6 +382,7 @@ void RunWriter::Finish() {
   }
   RenameInto(Path(kFramesTmp), Path("frames.jsonl"));
   RenameInto(Path(kVectorsTmp), Path("vectors.csv"));
+  if (options_.write_tracks) RenameInto(Path(kTracksTmp), Path("tracks.csv"));
   if (options_.write_video) RenameInto(Path(kVideoTmp), Path("overlay.mp4"));
   finished_ = true;
 }

@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
@@ -22,6 +23,11 @@ struct RunWriterOptions {
   bool write_masks = true;
   // Also write every overlay frame as overlay/%06d.png (for figures and inspection).
   bool write_overlay_png = false;
+  // Also write tracks.csv: the tracked points in the input format of `foeground classify`
+  // (frame,track_id,x,y,aperture_xx,aperture_xy,aperture_yy), so that classify can be fed
+  // exactly what run's tracker saw. A point's aperture is that of the vector ending at it, the
+  // identity for a newly detected feature (it is no vector's end).
+  bool write_tracks = false;
   // Frame rate stored in overlay.mp4, frames per second. > 0.
   double video_fps = 25.0;
   // Detection mode name recorded in frames.jsonl.
@@ -44,8 +50,8 @@ nlohmann::json FrameResultToJson(const FrameResult& result, const std::string& m
 void DrawOverlay(const FrameResult& result, cv::Mat* image);
 
 // Writes a run's outputs into a directory. Every file is written under a temporary name and
-// renamed when complete: frames.jsonl, vectors.csv and overlay.mp4 at Finish(), each mask as
-// soon as it is written. A run that dies leaves no file that looks like a finished result.
+// renamed when complete: frames.jsonl, vectors.csv, tracks.csv and overlay.mp4 at Finish(), each
+// mask as soon as it is written. A run that dies leaves no file that looks like a finished result.
 // A write error (disk full) throws std::runtime_error "<dir>/<file>: write failed (<reason>)"
 // from Write() or Finish(); the temporaries are removed when the writer is destroyed, and the
 // masks already written stay.
@@ -86,7 +92,15 @@ class RunWriter {
   std::string dir_;
   cv::Size size_;
   RunWriterOptions options_;
-  std::ofstream frames_, vectors_;
+  // Appends the tracks.csv rows of `r`'s frame to tracks_rows_, and writes the previous
+  // frame's (see write_tracks).
+  void WriteTracks(const FrameResult& r);
+  std::ofstream frames_, vectors_, tracks_;
+  // tracks.csv lags one frame: a feature detected at frame f is known only from the first
+  // vector of its track, at f + 1. The rows of the last frame written and its tracks' ids.
+  std::string tracks_rows_;
+  int tracks_frame_ = -1;
+  std::vector<std::int64_t> tracks_ids_;
   cv::VideoWriter video_;
   int video_frames_ = 0;  // frames given to video_
   cv::Mat canvas_;

@@ -16,6 +16,8 @@ namespace foeground {
 namespace {
 
 constexpr const char* kTracksHeader = "frame,track_id,x,y";
+constexpr const char* kTracksApertureHeader =
+    "frame,track_id,x,y,aperture_xx,aperture_xy,aperture_yy";
 constexpr const char* kLabelsHeader = "frame,track_id,label,p_moving";
 
 std::string_view Trim(std::string_view s) {
@@ -53,6 +55,7 @@ std::vector<TrackFrame> ReadTracks(std::istream& in, const std::string& path) {
   std::unordered_set<std::int64_t> ids;
   std::string line;
   int line_no = 0;
+  bool with_aperture = false;
   auto fail = [&](const std::string& what) {
     throw std::runtime_error(path + ":" + std::to_string(line_no) + ": " + what);
   };
@@ -60,16 +63,21 @@ std::vector<TrackFrame> ReadTracks(std::istream& in, const std::string& path) {
     ++line_no;
     const std::string_view text = Trim(line);
     if (line_no == 1) {
-      if (text != kTracksHeader) {
-        fail("expected the header '" + std::string(kTracksHeader) + "', got '" +
-             std::string(text.substr(0, 60)) + "'");
+      with_aperture = text == kTracksApertureHeader;
+      if (text != kTracksHeader && !with_aperture) {
+        fail("expected the header '" + std::string(kTracksHeader) + "' or '" +
+             kTracksApertureHeader + "', got '" + std::string(text.substr(0, 60)) + "'");
       }
       continue;
     }
     if (text.empty()) fail("empty line");
     const std::vector<std::string_view> f = Split(text);
-    if (f.size() != 4) {
+    if (!with_aperture && f.size() != 4) {
       fail("expected 4 columns (frame,track_id,x,y), got " + std::to_string(f.size()));
+    }
+    if (with_aperture && f.size() != 7) {
+      fail("expected 7 columns (" + std::string(kTracksApertureHeader) + "), got " +
+           std::to_string(f.size()));
     }
     int frame = 0;
     std::int64_t track_id = 0;
@@ -94,7 +102,27 @@ std::vector<TrackFrame> ReadTracks(std::istream& in, const std::string& path) {
       fail("track " + std::to_string(track_id) + " appears twice in frame " +
            std::to_string(frame));
     }
-    frames.back().points.push_back({track_id, Eigen::Vector2d(x, y)});
+    TrackObservation o{track_id, Eigen::Vector2d(x, y)};
+    if (with_aperture) {
+      static const char* const kNames[3] = {"aperture_xx", "aperture_xy", "aperture_yy"};
+      double a[3];
+      for (int k = 0; k < 3; ++k) {
+        const std::string_view field = f[4 + k];
+        if (!ParseWhole(field, &a[k])) {
+          fail(std::string(kNames[k]) + ": not a number: '" + std::string(field) + "'");
+        }
+        if (!std::isfinite(a[k])) {
+          fail(std::string(kNames[k]) + ": must be finite, got '" + std::string(field) + "'");
+        }
+      }
+      if (!(a[0] > 0.0 && a[0] * a[2] - a[1] * a[1] > 0.0)) {
+        fail(
+            "aperture: must be positive definite (aperture_xx > 0, aperture_xx aperture_yy - "
+            "aperture_xy^2 > 0)");
+      }
+      o.aperture << a[0], a[1], a[1], a[2];
+    }
+    frames.back().points.push_back(o);
   }
   if (in.bad()) throw std::runtime_error(path + ": read error");
   if (line_no == 0) throw std::runtime_error(path + ": empty file (expected a header)");

@@ -9,13 +9,17 @@
 namespace foeground {
 
 // Reads a tracks CSV (README "classify"): header `frame,track_id,x,y`, then one row per tracked
-// point; x, y in pixels of the original (distorted) image. Any number of tracks may start and
+// point; x, y in pixels of the original (distorted) image. Or header
+// `frame,track_id,x,y,aperture_xx,aperture_xy,aperture_yy`: each point also carries its
+// TrackObservation::aperture (symmetric, positive definite; `foeground run --write-tracks`
+// writes this form). Any number of tracks may start and
 // end at any frame; rows must be sorted by frame (ties in any order). One TrackFrame per
 // distinct frame number, in file order, its points in row order.
 //
 // Strict: every row is used or the whole file is rejected. Throws std::runtime_error with a
 // one-line what() "<path>:<line>: <problem>" for a missing or wrong header, a wrong column
-// count, an empty line, a non-numeric field, a non-finite x or y, a negative frame, a frame
+// count, an empty line, a non-numeric field, a non-finite x or y (or aperture value), an
+// aperture that is not positive definite, a negative frame, a frame
 // smaller than the row before (unsorted), and a (frame, track_id) that occurs twice; and
 // "<path>: ..." when the file cannot be read.
 std::vector<TrackFrame> ReadTracksCsv(const std::string& path);

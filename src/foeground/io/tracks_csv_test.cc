@@ -105,6 +105,52 @@ TEST_F(TracksCsvTest, ReportsEachBadRowKindWithItsLineNumber) {
   }
 }
 
+// The optional aperture columns (what `run --write-tracks` writes): read into the
+// observation's aperture, symmetric; absent columns give the identity.
+TEST_F(TracksCsvTest, ReadsTheOptionalApertureColumns) {
+  const auto frames =
+      ReadTracksCsv(Write("frame,track_id,x,y,aperture_xx,aperture_xy,aperture_yy\n"
+                          "0,7,10,20,1,0,1\n"
+                          "1,7,11,21,25.5,-3,1.5\n"));
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames[0].points[0].aperture, Eigen::Matrix2d::Identity());
+  const Eigen::Matrix2d& a = frames[1].points[0].aperture;
+  EXPECT_DOUBLE_EQ(a(0, 0), 25.5);
+  EXPECT_DOUBLE_EQ(a(0, 1), -3.0);
+  EXPECT_DOUBLE_EQ(a(1, 0), -3.0);
+  EXPECT_DOUBLE_EQ(a(1, 1), 1.5);
+  EXPECT_DOUBLE_EQ(frames[1].points[0].p.x(), 11.0);
+  const auto plain = ReadTracksCsv(Write(std::string(kHeader) + "0,7,10,20\n"));
+  EXPECT_EQ(plain[0].points[0].aperture, Eigen::Matrix2d::Identity());
+}
+
+TEST_F(TracksCsvTest, ReportsBadApertureValuesWithTheLineNumber) {
+  const std::string ok =
+      "frame,track_id,x,y,aperture_xx,aperture_xy,aperture_yy\n0,1,10,10,1,0,1\n";
+  struct Case {
+    std::string row;
+    std::string expected;
+  };
+  const Case cases[] = {
+      {"1,2,3,4,1,0", ":3: expected 7 columns"},
+      {"1,2,3,4", ":3: expected 7 columns"},
+      {"1,2,3,4,x,0,1", ":3: aperture_xx: not a number: 'x'"},
+      {"1,2,3,4,1,nan,1", ":3: aperture_xy: must be finite"},
+      {"1,2,3,4,1,0,inf", ":3: aperture_yy: must be finite"},
+      {"1,2,3,4,0,0,1", ":3: aperture: must be positive definite"},
+      {"1,2,3,4,1,2,1", ":3: aperture: must be positive definite"},  // det < 0
+      {"1,2,3,4,-1,0,-1", ":3: aperture: must be positive definite"},
+  };
+  for (const Case& c : cases) {
+    const std::string error = ErrorOf(ok + c.row + "\n");
+    EXPECT_NE(error.find(c.expected), std::string::npos) << c.row << " -> " << error;
+  }
+  // A 7-column row under the 4-column header is an error, not silently truncated.
+  EXPECT_NE(ErrorOf(std::string(kHeader) + "0,1,2,3,1,0,1\n")
+                .find(":2: expected 4 columns (frame,track_id,x,y), got 7"),
+            std::string::npos);
+}
+
 TEST_F(TracksCsvTest, RejectsUnsortedFramesWithTheLineNumber) {
   const std::string error = ErrorOf(std::string(kHeader) +
                                     "0,1,1,1\n"
