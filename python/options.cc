@@ -247,6 +247,8 @@ void BindOptions(py::module_& m) {
       .def_readwrite("dense_z", &G::dense_z)
       .def_readwrite("dense_min_texture", &G::dense_min_texture)
       .def_readwrite("mask_radius_px", &G::mask_radius_px)
+      .def_readwrite("mask_radius_flow_fraction", &G::mask_radius_flow_fraction)
+      .def_readwrite("mask_max_radius_px", &G::mask_max_radius_px)
       .def_readwrite("min_object_area_px", &G::min_object_area_px)
       .def_readwrite("dense_min_tracks", &G::dense_min_tracks)
       .def_readwrite("dense_grow_flow_tolerance_px", &G::dense_grow_flow_tolerance_px)

@@ -98,6 +98,10 @@ void GeometricClassifierOptions::Check() const {
   if (!(dense_z > 0.0)) fail("dense_z", "must be > 0");
   if (!(dense_min_texture >= 0.0)) fail("dense_min_texture", "must be >= 0");
   if (mask_radius_px < 1) fail("mask_radius_px", "must be >= 1");
+  if (!(mask_radius_flow_fraction >= 0.0 && std::isfinite(mask_radius_flow_fraction))) {
+    fail("mask_radius_flow_fraction", "must be a finite value >= 0");
+  }
+  if (mask_max_radius_px < 0) fail("mask_max_radius_px", "must be >= 0");
   if (min_object_area_px < 0) fail("min_object_area_px", "must be >= 0");
   if (!(aperture_max_inflation >= 1.0)) fail("aperture_max_inflation", "must be >= 1");
   if (min_support_tracks < 0) fail("min_support_tracks", "must be >= 0");
@@ -830,7 +834,7 @@ struct GeometricClassifier::Impl {
       if (r.labels[i] != VectorLabel::kMoving) continue;
       moving_points.emplace_back(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
     }
-    FillTrackClusters(vectors, r.labels, &rep.track_groups);
+    FillTrackClusters(vectors, d, r.labels, &rep.track_groups);
     rep.timings.masks_ms = watch.LapMs();
     const bool have_dense = options.dense && !gray.empty() && scored &&
                             Dense(prev_gray, gray, ego, plane ? &*plane : nullptr, step, sigma_foe);
@@ -856,13 +860,30 @@ struct GeometricClassifier::Impl {
     return r;
   }
 
+  // Radius of the discs around a group's tracks, pixels. A hulled group's hull already covers
+  // what lies between its tracks; its discs add what lies beyond them, and how much of an
+  // object does scales with its size in the image, for which its de-rotated flow (pixels per
+  // frame) stands in: a car far ahead near the FOE or keeping our speed flows a fraction of a
+  // pixel, and its outline tracks' discs are mostly background (a halo); a near car, oncoming
+  // or passing, flows many pixels and its textureless panels reach well beyond its tracks. A
+  // group without a hull keeps at least mask_radius_px: its discs are all of its region.
+  int DiscRadius(bool hulled, double derotated_flow_px) const {
+    if (options.mask_radius_flow_fraction <= 0.0) return options.mask_radius_px;
+    const int scaled = cvRound(std::min<double>(
+        options.mask_max_radius_px, options.mask_radius_flow_fraction * derotated_flow_px));
+    return hulled ? scaled : std::max(options.mask_radius_px, scaled);
+  }
+
   // Sparse tracks sit on an object's corners and edges, not on its (often textureless) body:
   // discs around them cover a fraction of it. Moving tracks are grouped into objects (single
   // linkage: closer than cluster_radius_px and with similar flow, since one rigid object moves
   // coherently and two neighbouring ones rarely alike) and each group of at least
   // hull_min_tracks is filled by its convex hull. Cars, buses, cyclists and pedestrians are close
   // to convex in the image; the hull never reaches beyond the outermost moving tracks.
+  // The discs around a hulled group's tracks scale with its de-rotated flow (see
+  // mask_radius_flow_fraction): `derotated` is each vector's de-rotated flow.
   void FillTrackClusters(const std::vector<FlowVector>& vectors,
+                         const std::vector<Eigen::Vector2d>& derotated,
                          const std::vector<VectorLabel>& labels,
                          std::vector<TrackGroup>* track_groups) {
     std::vector<size_t> movers;
@@ -881,27 +902,33 @@ struct GeometricClassifier::Impl {
       for (size_t& k : members) k = movers[k];  // -> vector indices
     }
     std::vector<cv::Point> points, hull;
-    std::vector<double> fx, fy;
+    std::vector<double> fx, fy, dx, dy;
     for (const auto& [root, members] : groups) {
       const int size = static_cast<int>(members.size());
       if (size < options.mask_min_tracks) continue;
       points.clear();
       fx.clear();
       fy.clear();
+      dx.clear();
+      dy.clear();
       for (size_t i : members) {
         points.emplace_back(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
         fx.push_back(vectors[i].p1.x() - vectors[i].p0.x());
         fy.push_back(vectors[i].p1.y() - vectors[i].p0.y());
+        dx.push_back(derotated[i].x());
+        dy.push_back(derotated[i].y());
       }
-      for (const cv::Point& p : points) {
-        cv::circle(sparse, p, options.mask_radius_px, 255, cv::FILLED);
+      const bool hulled = options.hull_min_tracks > 0 && size >= options.hull_min_tracks;
+      const int radius = DiscRadius(hulled, std::hypot(Median(dx), Median(dy)));
+      if (radius > 0) {
+        for (const cv::Point& p : points) cv::circle(sparse, p, radius, 255, cv::FILLED);
       }
       TrackGroup group;
       group.box = cv::boundingRect(points);
       group.num_tracks = size;
       group.median_flow = {Median(fx), Median(fy)};
       track_groups->push_back(group);
-      if (options.hull_min_tracks > 0 && size >= options.hull_min_tracks) {
+      if (hulled) {
         cv::convexHull(points, hull);
         cv::fillConvexPoly(sparse, hull, 255);
       }

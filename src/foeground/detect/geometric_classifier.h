@@ -133,7 +133,17 @@ struct GeometricClassifierOptions {
   // to count: DIS propagates flow into textureless areas, where it is a guess.
   double dense_min_texture = 2e-4;
   // Sparse-only fallback / fusion: discs of this radius around moving tracks, pixels (>= 1).
+  // With mask_radius_flow_fraction > 0, only around the tracks of groups not filled by a hull
+  // (and as their minimum).
   int mask_radius_px = 8;
+  // Discs around the tracks of a hull-filled group: radius = this fraction of the group's median
+  // de-rotated flow (pixels per frame: a stand-in for the object's size in the image, near
+  // objects flow fast), at most mask_max_radius_px pixels (both >= 0; fraction 0 = discs of
+  // mask_radius_px around every group's tracks). Measured on the 9 synthetic scenes against
+  // fixed 8 px discs: mean mask F 0.557 -> 0.619 (fraction 0.5: 0.615, 1.0: 0.618; raw instead
+  // of de-rotated flow at 0.5: 0.613; max 24 px at 0.75: 0.613).
+  double mask_radius_flow_fraction = 0.75;
+  int mask_max_radius_px = 32;
   // Moving tracks closer than cluster_radius_px (pixels) whose flows differ by less than
   // cluster_flow_tolerance_px + cluster_flow_tolerance_rel x the larger flow belong to one
   // object; an object of at least hull_min_tracks tracks is filled by their convex hull

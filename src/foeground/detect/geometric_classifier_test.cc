@@ -1,7 +1,10 @@
 #include "foeground/detect/geometric_classifier.h"
 
+#include <cmath>
 #include <cstdio>
 #include <random>
+#include <stdexcept>
+#include <string>
 
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
@@ -451,6 +454,55 @@ TEST(GeometricClassifier, TracksSlidingAlongAnEdgeAreNotMovingGivenTheirAperture
     EXPECT_LT(tally.Fraction(World::kRoad), 0.02);
     EXPECT_GT(tally.Fraction(World::kLead), 0.25);
   }
+}
+
+// The lead car (15 m ahead at 95 % of our speed, its top joined by the object extent) flows a
+// fraction of a pixel per frame: far, and small in the image. Its hull is its region; fixed 8 px
+// discs around its outermost tracks lay a halo of background around it. Measured: 613 px off
+// the 11660 px face with fixed discs (5 %), none with flow-scaled ones.
+TEST(GeometricClassifier, SlowFarObjectsMaskIsNotAHalo) {
+  const World w(/*with_oncoming=*/false, /*with_canopy=*/false, /*with_attached=*/false,
+                /*with_lead_top=*/true);
+  for (const bool scaled : {true, false}) {
+    GeometricClassifierOptions o = SparseOnly();
+    if (!scaled) o.mask_radius_flow_fraction = 0.0;
+    std::vector<World::Kind> kinds;
+    const int frames = 8;
+    const FrameResult r = Simulate(w, o, 15, frames, &kinds);
+    const std::vector<World::Occluder> faces = w.Occluders(frames);
+    ASSERT_FALSE(faces.empty());
+    const cv::Rect face(
+        cv::Point(cvRound(faces[0].top_left.x()), cvRound(faces[0].top_left.y())),
+        cv::Point(cvRound(faces[0].bottom_right.x()), cvRound(faces[0].bottom_right.y())));
+    const cv::Rect around =
+        (face + cv::Size(80, 80) - cv::Point(40, 40)) & cv::Rect(0, 0, r.mask.cols, r.mask.rows);
+    const int on_face = cv::countNonZero(r.mask(face));
+    const int off_face = cv::countNonZero(r.mask(around)) - on_face;
+    std::printf("[ scaled %d ] face %d px, mask on it %d px, off it %d px\n", scaled, face.area(),
+                on_face, off_face);
+    EXPECT_GT(on_face, 0.6 * face.area());  // the car is found either way
+    if (scaled) {
+      EXPECT_LT(off_face, 0.01 * face.area());
+    } else {
+      EXPECT_GT(off_face, 0.03 * face.area());
+    }
+  }
+}
+
+TEST(GeometricClassifier, RejectsBadMaskOptions) {
+  for (const double fraction : {-0.5, std::nan("")}) {
+    GeometricClassifierOptions o;
+    o.mask_radius_flow_fraction = fraction;
+    try {
+      o.Check();
+      ADD_FAILURE() << "accepted mask_radius_flow_fraction " << fraction;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("mask_radius_flow_fraction"), std::string::npos);
+    }
+  }
+  GeometricClassifierOptions o;
+  o.mask_max_radius_px = -1;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
 }
 
 TEST(GeometricClassifier, StoppedVehicleUsesStaticCameraLogic) {
