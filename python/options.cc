@@ -254,6 +254,7 @@ void BindOptions(py::module_& m) {
       .def_readwrite("dense_grow_flow_tolerance_px", &G::dense_grow_flow_tolerance_px)
       .def_readwrite("dense_grow_radius_px", &G::dense_grow_radius_px)
       .def_readwrite("dense_grow_min_z", &G::dense_grow_min_z)
+      .def_readwrite("dense_grow_seed_min_z", &G::dense_grow_seed_min_z)
       .def_readwrite("dense_grow_textureless", &G::dense_grow_textureless)
       .def_readwrite("dense_max_road_flow_px", &G::dense_max_road_flow_px);
 }

@@ -111,6 +111,7 @@ void GeometricClassifierOptions::Check() const {
   if (!(dense_grow_radius_px >= 0.0)) fail("dense_grow_radius_px", "must be >= 0");
   if (!(dense_max_road_flow_px > 0.0)) fail("dense_max_road_flow_px", "must be > 0");
   if (dense_grow_intensity_tolerance < 0) fail("dense_grow_intensity_tolerance", "must be >= 0");
+  if (!(dense_grow_seed_min_z >= 0.0)) fail("dense_grow_seed_min_z", "must be >= 0");
   if (dense_support_px < 0) fail("dense_support_px", "must be >= 0");
   if (!(object_depth_band_px >= 0.0)) fail("object_depth_band_px", "must be >= 0");
   if (!(object_depth_margin >= 0.0)) fail("object_depth_margin", "must be >= 0");
@@ -830,9 +831,11 @@ struct GeometricClassifier::Impl {
     sparse.create(size, CV_8UC1);
     sparse.setTo(0);
     std::vector<cv::Point> moving_points;
+    std::vector<bool> grows;  // per moving point: whether a dense region grows from it
     for (size_t i = 0; i < n; ++i) {
       if (r.labels[i] != VectorLabel::kMoving) continue;
       moving_points.emplace_back(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
+      grows.push_back(evidences[i].z >= options.dense_grow_seed_min_z);
     }
     FillTrackClusters(vectors, d, r.labels, &rep.track_groups);
     rep.timings.masks_ms = watch.LapMs();
@@ -840,7 +843,7 @@ struct GeometricClassifier::Impl {
                             Dense(prev_gray, gray, ego, plane ? &*plane : nullptr, step, sigma_foe);
     rep.timings.dense_ms = watch.LapMs();
     if (have_dense) {
-      FuseDense(moving_points);
+      FuseDense(moving_points, grows);
       cv::resize(moving_small, dense_full, size, 0, 0, cv::INTER_NEAREST);
       r.mask = dense_full.clone();
       if (options.dense_support_px > 0 && !ego.stationary) {
@@ -942,8 +945,8 @@ struct GeometricClassifier::Impl {
   //    the track's own (a distant rigid object moves coherently, and its flow jumps at its
   //    outline), within dense_grow_radius_px of the track. This fills the parts of an object that
   //    no test can decide by itself (the top of a car ahead at the horizon, a crossing pedestrian's
-  //    radial parts).
-  void FuseDense(const std::vector<cv::Point>& moving_points) {
+  //    radial parts). Only tracks with `grows` set seed a region (dense_grow_seed_min_z).
+  void FuseDense(const std::vector<cv::Point>& moving_points, const std::vector<bool>& grows) {
     const double sx = static_cast<double>(small_size.width) / size.width;
     const double sy = static_cast<double>(small_size.height) / size.height;
     cv::Mat cc;
@@ -968,7 +971,12 @@ struct GeometricClassifier::Impl {
     const int radius = std::max(1, static_cast<int>(options.dense_grow_radius_px * sx));
     const float tol = static_cast<float>(options.dense_grow_flow_tolerance_px);
     std::vector<cv::Point> stack;
-    for (const cv::Point& seed : seeds) {
+    for (size_t k = 0; k < seeds.size(); ++k) {
+      // A seed whose flow is within a few sigmas of a static point's there has neighbours whose
+      // static flow matches it as well as the object's: its region would grow into the
+      // background (the car ahead at our speed, the building beside it).
+      if (!grows[k]) continue;
+      const cv::Point seed = seeds[k];
       stack.assign(1, seed);
       grown.at<unsigned char>(seed) = 255;
       // Similarity to the seed's own flow, not the neighbour's: a smooth flow field (the road)

@@ -503,6 +503,9 @@ TEST(GeometricClassifier, RejectsBadMaskOptions) {
   GeometricClassifierOptions o;
   o.mask_max_radius_px = -1;
   EXPECT_THROW(o.Check(), std::invalid_argument);
+  o = GeometricClassifierOptions();
+  o.dense_grow_seed_min_z = -1.0;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
 }
 
 TEST(GeometricClassifier, StoppedVehicleUsesStaticCameraLogic) {
