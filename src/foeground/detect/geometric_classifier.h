@@ -59,11 +59,13 @@ struct GeometricClassifierOptions {
   // outline beside the FOE) the slide reads as flow off the radial line. Only the direction
   // test: the ground bound and object depth compare the radial component, and an oncoming car's
   // tracks near the horizon sit on its horizontal outlines, whose slide direction is the radial
-  // one there (inflating the radial noise too cost `oncoming` mask F 0.455 -> 0.403). Measured
-  // on the 9 synthetic scenarios: mask F mean 0.557 -> 0.562 (cap 4), 0.564 (30; the same for
-  // any larger cap, since while driving the tracker drops windows whose eigenvalue ratio is
-  // above 1 / Pipeline's moving_min_corner_ratio = 40).
-  double aperture_max_inflation = 30.0;
+  // one there (inflating the radial noise too cost `oncoming` mask F 0.455 -> 0.403). The cap
+  // is low because a moving object's own tracks sit on its outline too: on the KITTI clip the
+  // car ahead, found by the direction test, is an object in 21 of 29 frames with the aperture
+  // off, 23 at 2, 11 at 3 and none of frames 5-17 at 4 or more. On the 9 synthetic scenes
+  // (run + eval) mask F mean 0.629 (off) -> 0.635 (2), 0.638 (30); moving-vector F 0.569 ->
+  // 0.578 (2), 0.583 (30).
+  double aperture_max_inflation = 2.0;
   // Ground bound: a static point's radial flow must be >= (1 - ground_margin) x the road's.
   // The margin absorbs the scale's uncertainty and road slope (0..1).
   double ground_margin = 0.3;

@@ -397,9 +397,9 @@ TEST(GeometricClassifier, TopOfALeadCarJoinsItsBodyNotTheBackgroundBesideIt) {
 // The aperture problem: tracks on a building's vertical outline (static, 6 m right of us,
 // 30..40 m ahead, 0..8 m up) slide along it, here 0.8 px down every frame, so their flow is
 // off the radial line by most of that. With their windows' aperture (elongated along y, as the
-// tracker measures on such an edge) the direction test expects that noise and they stay static;
-// as corners (identity aperture) the same vectors read as moving. The rest of the world is
-// unaffected either way.
+// tracker measures on such an edge) the direction test expects that noise, up to the cap, and
+// fewer of them read as moving than as corners (identity aperture); with a large cap, none.
+// The rest of the world is unaffected either way.
 TEST(GeometricClassifier, TracksSlidingAlongAnEdgeAreNotMovingGivenTheirAperture) {
   const World w;
   std::vector<World::Point> edge;
@@ -411,8 +411,14 @@ TEST(GeometricClassifier, TracksSlidingAlongAnEdgeAreNotMovingGivenTheirAperture
   }
   Eigen::Matrix2d along_y;
   along_y << 1.0, 0.0, 0.0, 40.0;
-  for (const bool with_aperture : {false, true}) {
-    GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, SparseOnly());
+  // Moving edge tracks per configuration: as corners, with their aperture at the default cap
+  // (2), with a cap of 30.
+  int moving_of[3] = {};
+  for (int config = 0; config < 3; ++config) {
+    const bool with_aperture = config > 0;
+    GeometricClassifierOptions o = SparseOnly();
+    if (config == 2) o.aperture_max_inflation = 30.0;
+    GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, o);
     std::mt19937 rng(9);
     std::vector<World::Kind> kinds;
     FrameResult r;
@@ -440,20 +446,22 @@ TEST(GeometricClassifier, TracksSlidingAlongAnEdgeAreNotMovingGivenTheirAperture
     }
     ASSERT_GT(n, 20);
     const Tally tally = Count(r, kinds);
-    std::printf("[ aperture ] %-5s edge moving %d / %d, road %.3f, lead %.2f\n",
-                with_aperture ? "on" : "off", moving, n, tally.Fraction(World::kRoad),
-                tally.Fraction(World::kLead));
-    // Measured 0 / 30 and 21 / 30 (the slide is off the radial line by 0.8 px times the sine
-    // of the angle between the radial line and the edge: least for the edge points farthest
-    // above and below the horizon).
-    if (with_aperture) {
-      EXPECT_LE(moving, 0.1 * n);
-    } else {
-      EXPECT_GE(moving, 0.6 * n);
-    }
+    std::printf("[ aperture ] %-8s edge moving %d / %d, road %.3f, lead %.2f\n",
+                config == 0 ? "off" : (config == 1 ? "cap 2" : "cap 30"), moving, n,
+                tally.Fraction(World::kRoad), tally.Fraction(World::kLead));
+    moving_of[config] = moving;
+    // Measured 21 / 30 off (the slide is off the radial line by 0.8 px times the sine of the
+    // angle between the radial line and the edge: least for the edge points farthest above
+    // and below the horizon), 7 / 30 at the default cap, 0 / 30 at 30.
+    if (config == 0) EXPECT_GE(moving, 0.6 * n);
+    if (config == 1) EXPECT_LE(moving, 0.35 * n);
+    if (config == 2) EXPECT_LE(moving, 0.1 * n);
     EXPECT_LT(tally.Fraction(World::kRoad), 0.02);
     EXPECT_GT(tally.Fraction(World::kLead), 0.25);
   }
+  // The larger the cap, the fewer slid tracks read as moving.
+  EXPECT_LT(moving_of[1], moving_of[0]);
+  EXPECT_LE(moving_of[2], moving_of[1]);
 }
 
 // The lead car (15 m ahead at 95 % of our speed, its top joined by the object extent) flows a
