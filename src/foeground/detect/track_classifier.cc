@@ -64,9 +64,7 @@ FrameResult TrackClassifier::AddFrame(int frame, const std::vector<TrackObservat
       throw std::invalid_argument("frame " + std::to_string(frame) + ", track " +
                                   std::to_string(o.track_id) + ": position is not finite");
     }
-    const Eigen::Matrix2d& a = o.aperture;
-    if (!(a.allFinite() && a(0, 1) == a(1, 0) && a(0, 0) > 0.0 &&
-          a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0) > 0.0)) {
+    if (!IsValidAperture(o.aperture)) {
       throw std::invalid_argument("frame " + std::to_string(frame) + ", track " +
                                   std::to_string(o.track_id) +
                                   ": aperture is not a finite symmetric positive definite matrix");

@@ -51,6 +51,13 @@ struct TrackObservation {
   Eigen::Matrix2d aperture = Eigen::Matrix2d::Identity();
 };
 
+// Whether `aperture` is one a TrackObservation may carry: finite, symmetric, positive definite.
+inline bool IsValidAperture(const Eigen::Matrix2d& aperture) {
+  const Eigen::Matrix2d& a = aperture;
+  return a.allFinite() && a(0, 1) == a(1, 0) && a(0, 0) > 0.0 &&
+         a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0) > 0.0;
+}
+
 // All tracked points of one frame.
 struct TrackFrame {
   int frame = 0;

@@ -115,12 +115,13 @@ std::vector<TrackFrame> ReadTracks(std::istream& in, const std::string& path) {
           fail(std::string(kNames[k]) + ": must be finite, got '" + std::string(field) + "'");
         }
       }
-      if (!(a[0] > 0.0 && a[0] * a[2] - a[1] * a[1] > 0.0)) {
+      o.aperture << a[0], a[1], a[1], a[2];
+      // The check TrackClassifier::AddFrame makes, here with the line number.
+      if (!IsValidAperture(o.aperture)) {
         fail(
             "aperture: must be positive definite (aperture_xx > 0, aperture_xx aperture_yy - "
             "aperture_xy^2 > 0)");
       }
-      o.aperture << a[0], a[1], a[1], a[2];
     }
     frames.back().points.push_back(o);
   }
