@@ -12,12 +12,16 @@
 
 #include "foeground/core/neighbor_grid.h"
 #include "foeground/core/stopwatch.h"
+#include "foeground/estimators/homography_estimator.h"
 #include "foeground/estimators/statistics.h"
 
 namespace foeground {
 namespace {
 
 constexpr double kNominalHeightM = 1.5;  // only for the road-region bounds when unknown
+// 75th percentile of the length of a 2D residual with independent N(0, s^2) components, in
+// units of s: sqrt(2 ln 4) (Rayleigh distribution).
+constexpr double kRayleighQuantile75 = 1.6651092223153954;
 
 double Sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
 
@@ -71,6 +75,7 @@ void GeometricClassifierOptions::Check() const {
   };
   ego.Check();
   evidence.Check();
+  unobservable_homography.Check();
   if (!(flow_noise_px > 0.0)) fail("flow_noise_px", "must be > 0");
   if (!(flow_noise_rel >= 0.0)) fail("flow_noise_rel", "must be >= 0");
   if (!(object_depth_max_height_m > 0.0)) fail("object_depth_max_height_m", "must be > 0");
@@ -82,6 +87,7 @@ void GeometricClassifierOptions::Check() const {
   }
   if (!(foe_sigma_floor_px >= 0.0)) fail("foe_sigma_floor_px", "must be >= 0");
   if (!(min_foe_distance_px >= 0.0)) fail("min_foe_distance_px", "must be >= 0");
+  if (!(max_foe_sigma_px > 0.0)) fail("max_foe_sigma_px", "must be > 0");
   if (!(ground_margin >= 0.0 && ground_margin < 1.0)) fail("ground_margin", "must be in [0, 1)");
   if (!(ground_min_below_horizon_px >= 0.0)) fail("ground_min_below_horizon_px", "must be >= 0");
   if (!(road_max_lateral_m > 0.0)) fail("road_max_lateral_m", "must be > 0");
@@ -140,6 +146,10 @@ struct GeometricClassifier::Impl {
   std::vector<double> height_samples;
   std::optional<GroundPlane> last_plane;
   std::optional<Eigen::Vector2d> last_foe;  // previous frame's FOE, a prior for ego-motion
+  // Flow noise of the static-camera logic this frame (>= flow_noise_px), pixels.
+  double static_noise_px = 0.0;
+  // This frame's background motion t -> t-1 in ideal pixels (see Classify).
+  Eigen::Matrix3d background_H = Eigen::Matrix3d::Identity();
 
   // Objects of the previous frame, for stable ids.
   std::vector<DetectedObject> prev_objects;
@@ -639,10 +649,41 @@ struct GeometricClassifier::Impl {
     p1 = camera.UndistortPixels(p1);
     rep.ego = EstimateEgoMotion(K, p0, p1, options.ego, last_foe);
     last_foe = rep.ego.success && rep.ego.foe ? rep.ego.foe : std::nullopt;
-    const EgoMotion& ego = rep.ego;
+    // Translation that the flow does not determine (max_foe_sigma_px): what the vectors show is
+    // the rotation, and everything that follows runs on the pure-rotation model as for a camera
+    // that does not translate, except that the speed is unknown rather than zero.
+    const double sigma_foe_raw = std::sqrt(0.5 * std::max(0.0, rep.ego.foe_covariance.trace()));
+    const bool unobservable = rep.ego.success && !rep.ego.stationary && rep.ego.rotation_only_R &&
+                              rep.ego.foe && sigma_foe_raw > options.max_foe_sigma_px;
+    EgoMotion rotation_only;
+    if (unobservable) {
+      rotation_only = rep.ego;
+      rotation_only.R = *rep.ego.rotation_only_R;
+      rotation_only.stationary = true;
+      rotation_only.foe.reset();
+      rotation_only.reversing = false;
+      last_foe.reset();
+    }
+    const EgoMotion& ego = unobservable ? rotation_only : rep.ego;
 
+    // The background's image motion, frame t -> t-1: the de-rotation K R^T K^-1; when the
+    // translation is not observable, the homography of the dominant plane if one fits (a
+    // camera that barely translates sees the road or a facade move by one homography, and a
+    // rotation alone leaves that plane's parallax; on the DAVIS clip mask F 0.39 with the
+    // rotation, 0.46 with the homography). Its residual d is what the tests score.
+    background_H = K * ego.R.transpose() * K_inv;
+    bool homography = false;
+    if (unobservable) {
+      const HomographyEstimate h = EstimateHomography(p1, p0, options.unobservable_homography);
+      if (h.success) background_H = h.H;
+      homography = h.success;
+    }
     std::vector<Eigen::Vector2d> d(n);
-    for (size_t i = 0; i < n; ++i) d[i] = Derotate(K, K_inv, ego.R, p1[i]) - p0[i];
+    for (size_t i = 0; i < n; ++i) {
+      d[i] =
+          (homography ? ApplyHomography(background_H, p1[i]) : Derotate(K, K_inv, ego.R, p1[i])) -
+          p0[i];
+    }
     std::vector<Evidence> evidences(n);
     rep.timings.ego_motion_ms = watch.LapMs();
 
@@ -653,21 +694,48 @@ struct GeometricClassifier::Impl {
     if (!ego.success) {
       r.note = "no ego-motion: " + ego.failure_reason;
     } else if (ego.stationary) {
-      r.stationary = true;
-      r.note = "vehicle not translating: static-camera logic";
-      scale_init = true;
-      q = 0.0;
-      q_var = 0.0;
+      if (unobservable) {
+        char buf[160];
+        std::snprintf(buf, sizeof(buf),
+                      "translation not observable (FOE sigma %.0f px): rotation-only, "
+                      "static-camera logic",
+                      std::min(sigma_foe_raw, 1e9));
+        r.note = buf;
+      } else {
+        r.stationary = true;
+        r.note = "vehicle not translating: static-camera logic";
+        scale_init = true;
+        q = 0.0;
+        q_var = 0.0;
+      }
+      // The background model leaves the static points' residual flow at the tracking noise,
+      // plus whatever parallax a small translation gives off the model (a hand-held camera)
+      // and the model error of approximate intrinsics: the noise is the residuals' own scale
+      // when that is larger. Their 75th percentile: a 2D Gaussian residual of sigma s per axis
+      // has length quantile s sqrt(-2 ln(1 - p)), 1.67 s at p = 0.75, and moving objects
+      // rarely carry a quarter of the vectors (the stationary test needs 80 % to fit), while
+      // the parallax spreads the static residuals beyond a Gaussian's core. On the DAVIS clip
+      // mask F 0.39 with the median (p = 0.5), 0.46 with it; the synthetic stop-and-go scene
+      // is at the noise floor either way.
+      std::vector<double> lengths(n);
+      for (size_t i = 0; i < n; ++i) lengths[i] = d[i].norm();
+      static_noise_px = options.flow_noise_px;
+      if (n > 0) {
+        const size_t k = (3 * n) / 4;
+        std::nth_element(lengths.begin(), lengths.begin() + k, lengths.end());
+        static_noise_px = std::max(static_noise_px, lengths[k] / kRayleighQuantile75);
+      }
+      const double noise = static_noise_px;
       for (size_t i = 0; i < n; ++i) {
         // Static camera: any flow is motion. Both components accumulate as signed sums.
         Evidence& ev = evidences[i];
         ev.perp = d[i].x();
-        ev.s_perp = options.flow_noise_px;
+        ev.s_perp = noise;
         ev.back = 0.0;
-        ev.s_par = options.flow_noise_px;
+        ev.s_par = noise;
         ev.ground = std::abs(d[i].y());
         ev.has_ground = true;
-        ev.z = d[i].norm() / options.flow_noise_px;
+        ev.z = d[i].norm() / noise;
         rep.z[i] = ev.z;
       }
       scored = true;
@@ -764,7 +832,7 @@ struct GeometricClassifier::Impl {
     // Speed.
     const std::optional<double> h_use = Height();
     if (!height && h_use) r.estimated_camera_height_m = h_use;
-    if (scale_init && fps && h_use && ego.success && (ego.stationary || ego.foe)) {
+    if (scale_init && fps && h_use && ego.success && !unobservable && (ego.stationary || ego.foe)) {
       r.speed_kmh = q * *h_use * *fps * 3.6;
       r.speed_sigma_kmh = std::sqrt(std::max(0.0, q_var)) * *h_use * *fps * 3.6;
       r.flow_scale = q;
@@ -846,7 +914,10 @@ struct GeometricClassifier::Impl {
       FuseDense(moving_points, grows);
       cv::resize(moving_small, dense_full, size, 0, 0, cv::INTER_NEAREST);
       r.mask = dense_full.clone();
-      if (options.dense_support_px > 0 && !ego.stationary) {
+      // A camera that truly stands still has reliable dense flow (the stop-and-go scene loses
+      // mask F 0.540 -> 0.495 with the support); one whose translation is unobservable still
+      // has parallax, and DIS spreads it (DAVIS: 0.31 -> 0.46 with the support).
+      if (options.dense_support_px > 0 && (!ego.stationary || unobservable)) {
         // Dense pixels only near the objects the tracks found: DIS spreads an object's flow into
         // the sky and the road around it, and a thin pole's tracks would otherwise seed a
         // region the size of the sky behind it.
@@ -1030,8 +1101,9 @@ struct GeometricClassifier::Impl {
     const double sy = static_cast<double>(size.height) / small_size.height;
     // Dense flow at reduced resolution is noisier than LK: its noise in full-resolution pixels
     // is about one small-image pixel's worth of the LK noise.
-    const double noise = options.flow_noise_px * std::max(1.0, 0.5 * (sx + sy));
-    const Eigen::Matrix3d H = K * ego.R.transpose() * K_inv;
+    const double noise =
+        (ego.stationary ? static_noise_px : options.flow_noise_px) * std::max(1.0, 0.5 * (sx + sy));
+    const Eigen::Matrix3d& H = background_H;
     for (int y = 0; y < small_size.height; ++y) {
       const cv::Vec2f* f = flow.ptr<cv::Vec2f>(y);
       const float* tex = texture.ptr<float>(y);

@@ -12,6 +12,7 @@
 #include "foeground/detect/stage_timings.h"
 #include "foeground/detect/track_evidence.h"
 #include "foeground/estimators/ego_motion.h"
+#include "foeground/estimators/homography_estimator.h"
 #include "foeground/geometry/ground_plane.h"
 
 namespace foeground {
@@ -41,6 +42,8 @@ namespace foeground {
 //    moving tracks; objects are the mask's connected regions with ids stable across frames and
 //    the distance (m) of the point where they touch the road.
 //  * Stopped vehicle: static-camera logic, anything with de-rotated flow above noise moves.
+//    The same, on a homography's residual, when the translation is too small to give an FOE
+//    (max_foe_sigma_px: a panning or hand-held camera).
 struct GeometricClassifierOptions {
   EgoMotionOptions ego;
   TrackEvidenceOptions evidence;
@@ -53,6 +56,21 @@ struct GeometricClassifierOptions {
   double foe_sigma_floor_px = 3.0;
   // Vectors closer than this to the FOE have no usable direction: labelled outlier (pixels).
   double min_foe_distance_px = 15.0;
+  // Translation the flow does not determine: when the FOE's standard deviation (from the
+  // ego-motion refinement's covariance, before foe_sigma_floor_px) exceeds this, the FOE and
+  // everything built on it (direction, ground bound, object depth, road scale) mean nothing,
+  // and the frame is classified with the static-camera logic on the residual of a background
+  // model (see unobservable_homography), the speed unknown, not zero (pixels, > 0). A hand-held
+  // or panning camera that barely translates is the case: on the DAVIS clip the FOE's sigma is
+  // 10 px to 1e11 px in every frame that has an FOE, while on vehicle footage it stays under
+  // 1.6 px (9 synthetic scenes, Udacity, KITTI). The essential matrix there trades the pan for
+  // a sideways translation (the bas-relief ambiguity) and the FOE lands thousands of pixels
+  // out, on either side from frame to frame. DAVIS mask F 0.249 -> 0.456 with this fallback;
+  // the synthetic scenes and the vehicle clips never reach it.
+  double max_foe_sigma_px = 6.0;
+  // ... and the background's motion is then a homography fitted to all vectors (the dominant
+  // plane; the rotation if none fits).
+  HomographyEstimatorOptions unobservable_homography;
   // Aperture (FlowVector::aperture): the direction test's flow noise variance is multiplied by
   // the aperture's extent across the radial line, at most by this factor (>= 1; 1 = off). A
   // track on an edge slides along it, and on an edge that is not radial (a building's vertical

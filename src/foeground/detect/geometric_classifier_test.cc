@@ -514,6 +514,12 @@ TEST(GeometricClassifier, RejectsBadMaskOptions) {
   o = GeometricClassifierOptions();
   o.dense_grow_seed_min_z = -1.0;
   EXPECT_THROW(o.Check(), std::invalid_argument);
+  o = GeometricClassifierOptions();
+  o.max_foe_sigma_px = 0.0;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+  o = GeometricClassifierOptions();
+  o.unobservable_homography.threshold_px = -1.0;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
 }
 
 TEST(GeometricClassifier, StoppedVehicleUsesStaticCameraLogic) {
@@ -528,6 +534,31 @@ TEST(GeometricClassifier, StoppedVehicleUsesStaticCameraLogic) {
   const Tally tally = Count(r, kinds);
   EXPECT_GT(tally.Fraction(World::kPedestrian), 0.9);
   EXPECT_LT(tally.Fraction(World::kRoad), 0.02);
+}
+
+// When the FOE's covariance says the translation is not determined (a panning, hand-held
+// camera: see EgoMotion.PanReportsItsPureRotationFit), the frame falls back on the residual of
+// the dominant plane's homography with the static-camera logic. Forced here on the straight road
+// (max_foe_sigma_px tiny) so that the truth is exact: the road is the dominant plane and stays
+// static; the crossing pedestrian (6-7 px/frame off it) moves; no FOE, and no speed rather than a
+// zero one. What stands off the plane reads as moving in this fallback (the parked car too).
+TEST(GeometricClassifier, UnobservableTranslationFallsBackOnTheBackgroundHomography) {
+  World w;
+  GeometricClassifierOptions o = SparseOnly();
+  o.max_foe_sigma_px = 1e-9;
+  std::vector<World::Kind> kinds;
+  const FrameResult r = Simulate(w, o, 7, 5, &kinds);
+  EXPECT_NE(r.note.find("translation not observable"), std::string::npos) << r.note;
+  EXPECT_FALSE(r.foe.has_value());
+  EXPECT_FALSE(r.stationary);
+  EXPECT_FALSE(r.speed_kmh.has_value());
+  const Tally tally = Count(r, kinds);
+  ASSERT_GT(tally.n[World::kRoad], 300);
+  EXPECT_LT(tally.Fraction(World::kRoad), 0.02);
+  EXPECT_GT(tally.Fraction(World::kPedestrian), 0.9);
+  // The default threshold leaves this well-determined forward motion alone.
+  const FrameResult normal = Simulate(w, SparseOnly(), 7, 5, &kinds);
+  EXPECT_TRUE(normal.foe.has_value()) << normal.note;
 }
 
 TEST(GeometricClassifier, ReversingIsContracting) {

@@ -193,6 +193,7 @@ EgoMotion EstimateEgoMotion(const Eigen::Matrix3d& K, const std::vector<Eigen::V
   rot_opt.inlier_angle_rad = options.stationary_threshold_px / f;
   const RotationEstimate rot = EstimateRotation(b0, b1, rot_opt);
   m.rotation_only_fraction = rot.inlier_fraction;
+  if (rot.success) m.rotation_only_R = rot.R;
   if (rot.success && rot.inlier_fraction >= options.stationary_inlier_fraction) {
     m.R = rot.R;
     m.stationary = true;

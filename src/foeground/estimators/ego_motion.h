@@ -72,6 +72,10 @@ struct EgoMotion {
   int num_inliers = 0;
   // Fraction of vectors the pure-rotation model explains.
   double rotation_only_fraction = 0.0;
+  // The pure-rotation fit's rotation, whether or not it made the camera stationary (nullopt
+  // when that fit failed): the model to fall back on when the translation proves unobservable
+  // (see GeometricClassifierOptions::max_foe_sigma_px).
+  std::optional<Eigen::Matrix3d> rotation_only_R;
   // RMS of the refinement's point-to-radial-line residual over the inliers, pixels.
   double rms_residual_px = 0.0;
   // Covariance of the refined FOE, pixels^2 (rms^2 (J^T W J)^-1, marginalised over rotation);

@@ -81,6 +81,29 @@ TEST(EgoMotion, StoppedVehicleIsStationary) {
   EXPECT_TRUE(m.stationary);
   EXPECT_FALSE(m.foe.has_value());
   EXPECT_LT(Eigen::AngleAxisd(m.R.transpose() * R).angle(), 0.02 * M_PI / 180.0);
+  ASSERT_TRUE(m.rotation_only_R.has_value());
+  EXPECT_TRUE(m.rotation_only_R->isApprox(m.R));
+}
+
+// A panning camera that shifts 2 cm sideways per frame (hand-held): the pure-rotation fit is
+// reported even though the camera is not stationary, and its rotation is the pan's (to 0.1 deg:
+// the far points, which the parallax hardly moves, decide it). The essential matrix's FOE is not
+// determined here: the pan trades against a sideways translation (bas-relief ambiguity), and
+// across seeds the FOE lands anywhere from inside the image (sigma 4-13 px) to 1e4 px out. The
+// classifier falls back on the rotation when the FOE's sigma says so
+// (GeometricClassifierOptions::max_foe_sigma_px).
+TEST(EgoMotion, PanReportsItsPureRotationFit) {
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(1.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  for (unsigned seed = 1; seed <= 10; ++seed) {
+    const Pairs p = MakePairs(R, Eigen::Vector3d(0.02, 0, 0), 0.3, seed);
+    const EgoMotion m = EstimateEgoMotion(TestK(), p.p0, p.p1, EgoMotionOptions());
+    ASSERT_TRUE(m.success) << m.failure_reason;
+    EXPECT_FALSE(m.stationary) << seed;
+    ASSERT_TRUE(m.rotation_only_R.has_value());
+    EXPECT_LT(Eigen::AngleAxisd(m.rotation_only_R->transpose() * R).angle(), 0.1 * M_PI / 180.0)
+        << seed;
+  }
 }
 
 TEST(EgoMotion, ReversingIsAFocusOfContraction) {
