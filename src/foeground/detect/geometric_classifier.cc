@@ -109,6 +109,8 @@ void GeometricClassifierOptions::Check() const {
   }
   if (mask_max_radius_px < 0) fail("mask_max_radius_px", "must be >= 0");
   if (min_object_area_px < 0) fail("min_object_area_px", "must be >= 0");
+  if (!(min_object_area_m2 >= 0.0)) fail("min_object_area_m2", "must be >= 0");
+  if (!(object_metric_max_distance_m > 0.0)) fail("object_metric_max_distance_m", "must be > 0");
   if (!(aperture_max_inflation >= 1.0)) fail("aperture_max_inflation", "must be >= 1");
   if (min_support_tracks < 0) fail("min_support_tracks", "must be >= 0");
   if (!(support_radius_px >= 0.0)) fail("support_radius_px", "must be >= 0");
@@ -1137,6 +1139,17 @@ struct GeometricClassifier::Impl {
     return true;
   }
 
+  // Where a box touches the road, its bottom centre, in camera coordinates (m); nullopt without
+  // a camera height or a road plane, or above the horizon.
+  std::optional<Eigen::Vector3d> Foot(const cv::Rect& box, const std::optional<double>& h) const {
+    if (!h || !last_plane) return std::nullopt;
+    const Eigen::Vector2d foot =
+        camera.UndistortPixel(Eigen::Vector2d(box.x + 0.5 * box.width, box.y + box.height - 1.0));
+    const std::optional<Eigen::Vector3d> X = last_plane->Intersect(camera, foot);
+    if (!X) return std::nullopt;
+    return *X * *h;
+  }
+
   void Objects(FrameResult* r) {
     cv::Mat& labels = cc_labels;
     const cv::Mat& stats = cc_stats;
@@ -1151,11 +1164,22 @@ struct GeometricClassifier::Impl {
       }
     }
     std::vector<DetectedObject> objects;
+    const std::optional<double> h = Height();
     for (int c = 1; c < num; ++c) {
-      if (stats.at<int>(c, cv::CC_STAT_AREA) < options.min_object_area_px) continue;
       DetectedObject o;
       o.box = cv::Rect(stats.at<int>(c, cv::CC_STAT_LEFT), stats.at<int>(c, cv::CC_STAT_TOP),
                        stats.at<int>(c, cv::CC_STAT_WIDTH), stats.at<int>(c, cv::CC_STAT_HEIGHT));
+      const std::optional<Eigen::Vector3d> foot = Foot(o.box, h);
+      if (foot) o.distance_m = foot->dot(last_plane->direction);  // along the road
+      const int area = stats.at<int>(c, cv::CC_STAT_AREA);
+      bool keep = area >= options.min_object_area_px;
+      if (options.min_object_area_m2 > 0.0 && o.distance_m &&
+          *o.distance_m <= options.object_metric_max_distance_m) {
+        // The foot's depth along the optical axis sizes the region.
+        const double metres_per_px = foot->z() / (0.5 * (K(0, 0) + K(1, 1)));
+        keep = area * metres_per_px * metres_per_px >= options.min_object_area_m2;
+      }
+      if (!keep) continue;
       o.num_vectors = count[c];
       objects.push_back(o);
     }
@@ -1177,14 +1201,6 @@ struct GeometricClassifier::Impl {
         o.id = prev_objects[best_j].id;
       } else {
         o.id = next_object_id++;
-      }
-      // Distance where it touches the road: bottom centre of the box.
-      const std::optional<double> h = Height();
-      if (h && last_plane) {
-        const Eigen::Vector2d foot = camera.UndistortPixel(
-            Eigen::Vector2d(o.box.x + 0.5 * o.box.width, o.box.y + o.box.height - 1.0));
-        const std::optional<Eigen::Vector3d> X = last_plane->Intersect(camera, foot);
-        if (X) o.distance_m = X->dot(last_plane->direction) * *h;
       }
     }
     prev_objects = objects;

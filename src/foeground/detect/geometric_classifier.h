@@ -179,8 +179,22 @@ struct GeometricClassifierOptions {
   // Dense pixels count only within this distance of the track-based mask (discs and hulls),
   // full-resolution pixels (0 = anywhere).
   int dense_support_px = 12;
-  // Objects smaller than this (full-resolution pixels) are dropped (>= 0).
+  // Objects smaller than this (full-resolution pixels) are dropped (>= 0) ...
   int min_object_area_px = 600;
+  // ... except where the object's size is known in metres: with a camera height, a region whose
+  // foot (its box's bottom centre) is on the road within object_metric_max_distance_m is kept
+  // when its area at the foot's depth, pixels x (depth / focal length)^2, is at least
+  // min_object_area_m2, whatever its pixel count (a pedestrian is about 0.8 m^2 seen from the
+  // front, a car's back 2-3 m^2; 0 = the pixel rule everywhere). Farther out, near the
+  // horizon, the depth from the foot's row is too uncertain to size anything (a blob in a tree
+  // just below the horizon reads as hundreds of metres away and square metres large), and the
+  // pixel rule stays. Measured on the 9 synthetic scenes (run + eval): object precision
+  // straight 0.354 -> 0.397, lead-vehicle 0.848 -> 0.982, crossing 0.267 -> 0.306, oncoming
+  // 0.533 -> 0.774, overtake 0.476 -> 0.667, bumpy 0.641 -> 0.694, the others +0.005 to +0.02,
+  // object recall unchanged on all 9; Udacity and KITTI unchanged but for fewer roadside
+  // objects on Udacity (0.38 -> 0.34 per frame). The masks do not change. (m^2 >= 0; m > 0.)
+  double min_object_area_m2 = 0.5;
+  double object_metric_max_distance_m = 40.0;
   // A dense candidate region is kept only if this many moving tracks end in it (>= 1).
   int dense_min_tracks = 2;
   // Region growing from moving tracks: neighbouring pixels join when their dense flow differs

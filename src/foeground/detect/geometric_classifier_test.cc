@@ -19,8 +19,19 @@ namespace {
 struct World {
   Camera camera;
   double height = 1.5, fps = 20.0, speed_kmh = 40.0, yaw_rate = 0.0;
-  enum Kind { kRoad, kParked, kLead, kPedestrian, kOncoming, kCanopy, kAttached, kLeadTop, kFar };
-  static constexpr int kNumKinds = 9;
+  enum Kind {
+    kRoad,
+    kParked,
+    kLead,
+    kPedestrian,
+    kOncoming,
+    kCanopy,
+    kAttached,
+    kLeadTop,
+    kFar,
+    kSmall
+  };
+  static constexpr int kNumKinds = 10;
   struct Point {
     Eigen::Vector3d X;  // world position at frame 0
     Kind kind;
@@ -35,8 +46,10 @@ struct World {
   // with_lead_top: the lead car's top, 1.45..1.75 m above the road (above the camera: at and
   // above the horizon), and static background 60 m ahead beside it (5..8 m to either side,
   // 0.8..2.5 m up), from a third stream.
+  // with_small: a 0.25 m cube 8 m ahead (at frame 0) and 2 m to the left, 0.2..0.45 m above the
+  // road, crossing like the pedestrian (a ball, a small animal), from a fourth stream.
   explicit World(bool with_oncoming = false, bool with_canopy = false, bool with_attached = false,
-                 bool with_lead_top = false) {
+                 bool with_lead_top = false, bool with_small = false) {
     camera.width = 1280;
     camera.height = 720;
     camera.K << 900, 0, 640, 0, 900, 380, 0, 0, 1;
@@ -77,6 +90,11 @@ struct World {
       const double side = i % 2 ? 1.0 : -1.0;
       points.push_back({{side * (5.0 + 3.0 * u(rng3)), height - 0.8 - 1.7 * u(rng3), 60.0}, kFar});
     }
+    std::mt19937 rng4(7);
+    for (int i = 0; with_small && i < 12; ++i) {
+      points.push_back(
+          {{-2.0 + 0.25 * u(rng4), height - 0.2 - 0.25 * u(rng4), 8.0 + 0.25 * u(rng4)}, kSmall});
+    }
   }
 
   double Step() const { return speed_kmh / 3.6 / fps; }
@@ -99,6 +117,7 @@ struct World {
       case kLeadTop:
         return p.X + Eigen::Vector3d(0, 0, 0.95 * Step() * t);
       case kPedestrian:
+      case kSmall:
         return p.X + Eigen::Vector3d(-1.5 / fps * t, 0, 0);
       case kOncoming:
         return p.X - Eigen::Vector3d(0, 0, Step() * t);
@@ -497,6 +516,38 @@ TEST(GeometricClassifier, SlowFarObjectsMaskIsNotAHalo) {
   }
 }
 
+// Object size in metres where the road gives the depth. By the last frame the pedestrian
+// (0.4 x 1.7 m = 0.7 m^2) is 5.6 m away and an object; the 0.25 m cube (0.06 m^2) is 3.6 m away,
+// where its mask region with the discs (measured: a 101 x 104 px box, so at most 0.17 m^2 at
+// that depth) is far above the 600 px of the pixel rule, which alone keeps it, and below 0.5 m^2.
+TEST(GeometricClassifier, ObjectsNearTheCameraAreSizedInMetres) {
+  World w(false, false, false, false, /*with_small=*/true);
+  auto contains = [&](const FrameResult& r, const std::vector<World::Kind>& kinds,
+                      World::Kind kind) {
+    for (const DetectedObject& o : r.objects) {
+      for (size_t i = 0; i < kinds.size(); ++i) {
+        const cv::Point p(cvRound(r.vectors[i].p1.x()), cvRound(r.vectors[i].p1.y()));
+        if (kinds[i] == kind && r.labels[i] == VectorLabel::kMoving && o.box.contains(p)) {
+          return true;
+        }
+      }
+    }
+    return false;
+  };
+  std::vector<World::Kind> kinds;
+  const FrameResult r = Simulate(w, SparseOnly(), 12, 8, &kinds);
+  const Tally tally = Count(r, kinds);
+  ASSERT_GT(tally.n[World::kSmall], 5);
+  ASSERT_GT(tally.Fraction(World::kSmall), 0.8);  // its tracks are moving ...
+  EXPECT_TRUE(contains(r, kinds, World::kPedestrian));
+  EXPECT_FALSE(contains(r, kinds, World::kSmall));  // ... but it is no object
+  GeometricClassifierOptions pixels_only = SparseOnly();
+  pixels_only.min_object_area_m2 = 0.0;
+  const FrameResult p = Simulate(w, pixels_only, 12, 8, &kinds);
+  EXPECT_TRUE(contains(p, kinds, World::kSmall));
+  EXPECT_TRUE(contains(p, kinds, World::kPedestrian));
+}
+
 TEST(GeometricClassifier, RejectsBadMaskOptions) {
   for (const double fraction : {-0.5, std::nan("")}) {
     GeometricClassifierOptions o;
@@ -513,6 +564,12 @@ TEST(GeometricClassifier, RejectsBadMaskOptions) {
   EXPECT_THROW(o.Check(), std::invalid_argument);
   o = GeometricClassifierOptions();
   o.dense_grow_seed_min_z = -1.0;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+  o = GeometricClassifierOptions();
+  o.min_object_area_m2 = -1.0;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+  o = GeometricClassifierOptions();
+  o.object_metric_max_distance_m = 0.0;
   EXPECT_THROW(o.Check(), std::invalid_argument);
   o = GeometricClassifierOptions();
   o.max_foe_sigma_px = 0.0;
