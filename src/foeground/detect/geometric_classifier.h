@@ -191,8 +191,9 @@ struct GeometricClassifierOptions {
   // pixel rule stays. Measured on the 9 synthetic scenes (run + eval): object precision
   // straight 0.354 -> 0.397, lead-vehicle 0.848 -> 0.982, crossing 0.267 -> 0.306, oncoming
   // 0.533 -> 0.774, overtake 0.476 -> 0.667, bumpy 0.641 -> 0.694, the others +0.005 to +0.02,
-  // object recall unchanged on all 9; Udacity and KITTI unchanged but for fewer roadside
-  // objects on Udacity (0.38 -> 0.34 per frame). The masks do not change. (m^2 >= 0; m > 0.)
+  // object recall unchanged on 8, crossing 0.263 -> 0.280; Udacity and KITTI unchanged but for
+  // fewer roadside objects on Udacity (0.38 -> 0.34 per frame). The masks do not change. (m^2 >= 0;
+  // m > 0.)
   double min_object_area_m2 = 0.5;
   double object_metric_max_distance_m = 40.0;
   // A dense candidate region is kept only if this many moving tracks end in it (>= 1).
