@@ -255,6 +255,7 @@ void BindOptions(py::module_& m) {
       .def_readwrite("object_metric_max_distance_m", &G::object_metric_max_distance_m)
       .def_readwrite("dense_min_tracks", &G::dense_min_tracks)
       .def_readwrite("dense_grow_flow_tolerance_px", &G::dense_grow_flow_tolerance_px)
+      .def_readwrite("dense_grow_flow_tolerance_rel", &G::dense_grow_flow_tolerance_rel)
       .def_readwrite("dense_grow_radius_px", &G::dense_grow_radius_px)
       .def_readwrite("dense_grow_min_z", &G::dense_grow_min_z)
       .def_readwrite("dense_grow_seed_min_z", &G::dense_grow_seed_min_z)

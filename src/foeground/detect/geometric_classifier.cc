@@ -116,6 +116,9 @@ void GeometricClassifierOptions::Check() const {
   if (!(support_radius_px >= 0.0)) fail("support_radius_px", "must be >= 0");
   if (dense_min_tracks < 1) fail("dense_min_tracks", "must be >= 1");
   if (!(dense_grow_flow_tolerance_px >= 0.0)) fail("dense_grow_flow_tolerance_px", "must be >= 0");
+  if (!(dense_grow_flow_tolerance_rel >= 0.0)) {
+    fail("dense_grow_flow_tolerance_rel", "must be >= 0");
+  }
   if (!(dense_grow_radius_px >= 0.0)) fail("dense_grow_radius_px", "must be >= 0");
   if (!(dense_max_road_flow_px > 0.0)) fail("dense_max_road_flow_px", "must be > 0");
   if (dense_grow_intensity_tolerance < 0) fail("dense_grow_intensity_tolerance", "must be >= 0");
@@ -1042,7 +1045,6 @@ struct GeometricClassifier::Impl {
       }
     }
     const int radius = std::max(1, static_cast<int>(options.dense_grow_radius_px * sx));
-    const float tol = static_cast<float>(options.dense_grow_flow_tolerance_px);
     std::vector<cv::Point> stack;
     for (size_t k = 0; k < seeds.size(); ++k) {
       // A seed whose flow is within a few sigmas of a static point's there has neighbours whose
@@ -1055,6 +1057,9 @@ struct GeometricClassifier::Impl {
       // Similarity to the seed's own flow, not the neighbour's: a smooth flow field (the road)
       // would otherwise let the region creep anywhere.
       const cv::Vec2f fp = flow.at<cv::Vec2f>(seed);
+      const float tol =
+          static_cast<float>(options.dense_grow_flow_tolerance_px +
+                             options.dense_grow_flow_tolerance_rel * std::hypot(fp[0], fp[1]));
       const int seed_intensity = prev_small.at<unsigned char>(seed);
       while (!stack.empty()) {
         const cv::Point p = stack.back();

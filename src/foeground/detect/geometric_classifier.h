@@ -202,6 +202,14 @@ struct GeometricClassifierOptions {
   // by less than this (dense-resolution pixels), up to this far from the track (full-res px).
   double dense_grow_flow_tolerance_px = 0.3;
   double dense_grow_radius_px = 60.0;
+  // The flow tolerance grows by this fraction of the seed's own dense flow length (>= 0): an
+  // object that comes closer or turns has a flow field that varies across it in proportion to
+  // its flow, and DIS's error grows with the displacement too. Measured on the 9 synthetic
+  // scenes (run + eval) against 0: mask F mean 0.635 -> 0.647 (stop-and-go 0.540 -> 0.608,
+  // oncoming 0.596 -> 0.617, overtake 0.545 -> 0.559, bumpy 0.663 -> 0.673; straight,
+  // lead-vehicle and crossing -0.001 to -0.002; 0.1: 0.644, 0.3: 0.649); DAVIS 0.458 -> 0.450
+  // (0.3: 0.447); Udacity and KITTI objects unchanged, their mask area +0.3 % and +0.7 %.
+  double dense_grow_flow_tolerance_rel = 0.2;
   // Only moving tracks whose flow this frame is at least this many sigmas from a static
   // point's (their single-frame evidence z, not the summed one) seed a region (>= 0; 0 = every
   // moving track). Measured on the 9 synthetic scenes: mean mask F 0.619 -> 0.629, every scene

@@ -65,6 +65,25 @@ TEST(Pipeline, AttentionPutsTracksOnMovingObjects) {
   EXPECT_GE(with.F(), without.F() - 0.02) << with.F() << " vs " << without.F();
 }
 
+// Dense region growing with a flow tolerance relative to the seed's flow: a car crossing close
+// in front of a stopped vehicle has flat, textureless panels whose DIS flow varies across the
+// body by more than a fixed 0.3 px, and the grown region stopped short of them. Measured here
+// (640x360, 60 frames): mask F 0.542 vs 0.526 (at 960x540: 0.608 vs 0.540); half the gain is
+// asserted.
+TEST(Pipeline, RelativeGrowthToleranceFillsACrossingCarsPanels) {
+  synth::SynthOptions so;
+  so.scenario = "stop-and-go";
+  so.frames = 60;
+  so.width = 640;
+  so.height = 360;
+  const synth::SynthSequence seq(so);
+  PipelineOptions relative;
+  PipelineOptions fixed = relative;
+  fixed.geometric.dense_grow_flow_tolerance_rel = 0.0;
+  const Coverage with = RunPipeline(seq, relative), without = RunPipeline(seq, fixed);
+  EXPECT_GT(with.F(), without.F() + 0.008) << with.F() << " vs " << without.F();
+}
+
 TEST(Pipeline, RejectsBadAttentionOptions) {
   PipelineOptions o;
   o.attention_margin_px = -1;
@@ -74,6 +93,9 @@ TEST(Pipeline, RejectsBadAttentionOptions) {
   EXPECT_THROW(o.Check(), std::invalid_argument);
   o = PipelineOptions();
   o.tracker.priority_min_distance_px = 0.0;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+  o = PipelineOptions();
+  o.geometric.dense_grow_flow_tolerance_rel = -0.1;
   EXPECT_THROW(o.Check(), std::invalid_argument);
 }
 
