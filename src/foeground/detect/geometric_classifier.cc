@@ -655,8 +655,9 @@ struct GeometricClassifier::Impl {
     rep.ego = EstimateEgoMotion(K, p0, p1, options.ego, last_foe);
     last_foe = rep.ego.success && rep.ego.foe ? rep.ego.foe : std::nullopt;
     // Translation that the flow does not determine (max_foe_sigma_px): what the vectors show is
-    // the rotation, and everything that follows runs on the pure-rotation model as for a camera
-    // that does not translate, except that the speed is unknown rather than zero.
+    // the rotation, and everything that follows runs with the static-camera logic as for a
+    // camera that does not translate (on the background model below), except that the speed is
+    // unknown rather than zero.
     const double sigma_foe_raw = std::sqrt(0.5 * std::max(0.0, rep.ego.foe_covariance.trace()));
     const bool unobservable = rep.ego.success && !rep.ego.stationary && rep.ego.rotation_only_R &&
                               rep.ego.foe && sigma_foe_raw > options.max_foe_sigma_px;
@@ -674,8 +675,9 @@ struct GeometricClassifier::Impl {
     // The background's image motion, frame t -> t-1: the de-rotation K R^T K^-1; when the
     // translation is not observable, the homography of the dominant plane if one fits (a
     // camera that barely translates sees the road or a facade move by one homography, and a
-    // rotation alone leaves that plane's parallax; on the DAVIS clip mask F 0.39 with the
-    // rotation, 0.46 with the homography). Its residual d is what the tests score.
+    // rotation alone leaves that plane's parallax; on the DAVIS clip mask F 0.444 with the
+    // rotation, 0.450 with the homography: a small share of the fallback's gain, most of which
+    // is the noise scale and the dense support below). Its residual d is what the tests score.
     background_H = K * ego.R.transpose() * K_inv;
     bool homography = false;
     if (unobservable) {
@@ -921,7 +923,7 @@ struct GeometricClassifier::Impl {
       r.mask = dense_full.clone();
       // A camera that truly stands still has reliable dense flow (the stop-and-go scene loses
       // mask F 0.540 -> 0.495 with the support); one whose translation is unobservable still
-      // has parallax, and DIS spreads it (DAVIS: 0.31 -> 0.46 with the support).
+      // has parallax, and DIS spreads it (DAVIS: 0.34 -> 0.46 with the support).
       if (options.dense_support_px > 0 && (!ego.stationary || unobservable)) {
         // Dense pixels only near the objects the tracks found: DIS spreads an object's flow into
         // the sky and the road around it, and a thin pole's tracks would otherwise seed a
