@@ -65,7 +65,7 @@ struct GeometricClassifierOptions {
   // 10 px to 1e11 px in every frame that has an FOE, while on vehicle footage it stays under
   // 1.6 px (9 synthetic scenes, Udacity, KITTI). The essential matrix there trades the pan for
   // a sideways translation (the bas-relief ambiguity) and the FOE lands thousands of pixels
-  // out, on either side from frame to frame. DAVIS mask F 0.249 -> 0.456 with this fallback;
+  // out, on either side from frame to frame. DAVIS mask F 0.249 -> 0.458 with this fallback;
   // the synthetic scenes and the vehicle clips never reach it.
   double max_foe_sigma_px = 6.0;
   // ... and the background's motion is then a homography fitted to all vectors (the dominant
