@@ -151,10 +151,6 @@ struct GeometricClassifier::Impl {
   std::vector<double> height_samples;
   std::optional<GroundPlane> last_plane;
   std::optional<Eigen::Vector2d> last_foe;  // previous frame's FOE, a prior for ego-motion
-  // Flow noise of the static-camera logic this frame (>= flow_noise_px), pixels.
-  double static_noise_px = 0.0;
-  // This frame's background motion t -> t-1 in ideal pixels (see Classify).
-  Eigen::Matrix3d background_H = Eigen::Matrix3d::Identity();
 
   // Objects of the previous frame, for stable ids.
   std::vector<DetectedObject> prev_objects;
@@ -678,7 +674,7 @@ struct GeometricClassifier::Impl {
     // rotation alone leaves that plane's parallax; on the DAVIS clip mask F 0.444 with the
     // rotation, 0.450 with the homography: a small share of the fallback's gain, most of which
     // is the noise scale and the dense support below). Its residual d is what the tests score.
-    background_H = K * ego.R.transpose() * K_inv;
+    Eigen::Matrix3d background_H = K * ego.R.transpose() * K_inv;
     bool homography = false;
     if (unobservable) {
       const HomographyEstimate h = EstimateHomography(p1, p0, options.unobservable_homography);
@@ -697,6 +693,8 @@ struct GeometricClassifier::Impl {
     std::optional<GroundPlane> plane;
     double step = 0.0;  // camera displacement per frame in units of the camera height
     double sigma_foe = options.foe_sigma_floor_px;
+    // Flow noise of this frame's static-camera logic (>= flow_noise_px; see below), pixels.
+    double flow_noise = options.flow_noise_px;
     bool scored = false;
     if (!ego.success) {
       r.note = "no ego-motion: " + ego.failure_reason;
@@ -726,13 +724,12 @@ struct GeometricClassifier::Impl {
       // is at the noise floor either way.
       std::vector<double> lengths(n);
       for (size_t i = 0; i < n; ++i) lengths[i] = d[i].norm();
-      static_noise_px = options.flow_noise_px;
       if (n > 0) {
         const size_t k = (3 * n) / 4;
         std::nth_element(lengths.begin(), lengths.begin() + k, lengths.end());
-        static_noise_px = std::max(static_noise_px, lengths[k] / kRayleighQuantile75);
+        flow_noise = std::max(flow_noise, lengths[k] / kRayleighQuantile75);
       }
-      const double noise = static_noise_px;
+      const double noise = flow_noise;
       for (size_t i = 0; i < n; ++i) {
         // Static camera: any flow is motion. Both components accumulate as signed sums.
         Evidence& ev = evidences[i];
@@ -915,7 +912,8 @@ struct GeometricClassifier::Impl {
     FillTrackClusters(vectors, d, r.labels, &rep.track_groups);
     rep.timings.masks_ms = watch.LapMs();
     const bool have_dense = options.dense && !gray.empty() && scored &&
-                            Dense(prev_gray, gray, ego, plane ? &*plane : nullptr, step, sigma_foe);
+                            Dense(prev_gray, gray, ego, background_H, flow_noise,
+                                  plane ? &*plane : nullptr, step, sigma_foe);
     rep.timings.dense_ms = watch.LapMs();
     if (have_dense) {
       FuseDense(moving_points, grows);
@@ -1096,10 +1094,12 @@ struct GeometricClassifier::Impl {
     cv::morphologyEx(grown, moving_small, cv::MORPH_CLOSE, k3);
   }
 
-  // Dense per-pixel evidence into dense_full (full-resolution 8-bit mask). Returns false when
-  // it could not run (no previous frame).
+  // Dense per-pixel evidence into dense_full (full-resolution 8-bit mask). `H` is the
+  // background's motion t -> t-1 and `flow_noise_px` the sparse vectors' noise, both of this
+  // frame (see Classify). Returns false when it could not run (no previous frame).
   bool Dense(const cv::Mat& prev_gray, const cv::Mat& gray, const EgoMotion& ego,
-             const GroundPlane* plane, double step, double sigma_foe) {
+             const Eigen::Matrix3d& H, double flow_noise_px, const GroundPlane* plane, double step,
+             double sigma_foe) {
     if (prev_gray.empty() || prev_gray.size() != size || gray.size() != size) return false;
     cv::resize(prev_gray, prev_small, small_size, 0, 0, cv::INTER_AREA);
     cv::resize(gray, cur_small, small_size, 0, 0, cv::INTER_AREA);
@@ -1110,9 +1110,7 @@ struct GeometricClassifier::Impl {
     const double sy = static_cast<double>(size.height) / small_size.height;
     // Dense flow at reduced resolution is noisier than LK: its noise in full-resolution pixels
     // is about one small-image pixel's worth of the LK noise.
-    const double noise =
-        (ego.stationary ? static_noise_px : options.flow_noise_px) * std::max(1.0, 0.5 * (sx + sy));
-    const Eigen::Matrix3d& H = background_H;
+    const double noise = flow_noise_px * std::max(1.0, 0.5 * (sx + sy));
     for (int y = 0; y < small_size.height; ++y) {
       const cv::Vec2f* f = flow.ptr<cv::Vec2f>(y);
       const float* tex = texture.ptr<float>(y);

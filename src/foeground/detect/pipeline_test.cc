@@ -39,6 +39,16 @@ Coverage RunPipeline(const synth::SynthSequence& seq, const PipelineOptions& opt
   return c;
 }
 
+// A rendered scenario at 640x360 (small enough for a unit test).
+synth::SynthSequence SmallSequence(const char* scenario, int frames) {
+  synth::SynthOptions so;
+  so.scenario = scenario;
+  so.frames = frames;
+  so.width = 640;
+  so.height = 360;
+  return synth::SynthSequence(so);
+}
+
 // Attention: the tracker detects densely in the boxes of the last frame's moving-track groups.
 // On a rendered crossing sequence (pedestrians and a car, small in the image: the 16x9 grid puts
 // a handful of features on each) it must put far more tracks on the moving objects (measured:
@@ -49,12 +59,7 @@ Coverage RunPipeline(const synth::SynthSequence& seq, const PipelineOptions& opt
 // while at 960x540 over the 9 scenarios attention with the extent still gains (mean F 0.549 ->
 // 0.558; crossing 0.39 -> 0.46).
 TEST(Pipeline, AttentionPutsTracksOnMovingObjects) {
-  synth::SynthOptions so;
-  so.scenario = "crossing";
-  so.frames = 24;
-  so.width = 640;
-  so.height = 360;
-  const synth::SynthSequence seq(so);
+  const synth::SynthSequence seq = SmallSequence("crossing", 24);
   PipelineOptions on;
   on.geometric.join_gate = 0.0;
   PipelineOptions off = on;
@@ -71,12 +76,7 @@ TEST(Pipeline, AttentionPutsTracksOnMovingObjects) {
 // (640x360, 60 frames): mask F 0.542 vs 0.526 (at 960x540: 0.608 vs 0.540); half the gain is
 // asserted.
 TEST(Pipeline, RelativeGrowthToleranceFillsACrossingCarsPanels) {
-  synth::SynthOptions so;
-  so.scenario = "stop-and-go";
-  so.frames = 60;
-  so.width = 640;
-  so.height = 360;
-  const synth::SynthSequence seq(so);
+  const synth::SynthSequence seq = SmallSequence("stop-and-go", 60);
   PipelineOptions relative;
   PipelineOptions fixed = relative;
   fixed.geometric.dense_grow_flow_tolerance_rel = 0.0;
