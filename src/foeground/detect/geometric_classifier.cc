@@ -35,34 +35,40 @@ double IoU(const cv::Rect& a, const cv::Rect& b) {
   return uni > 0 ? inter / uni : 0.0;
 }
 
-// Single linkage over points closer than `radius` whose flows differ by less than
+// Single linkage over points closer than a link radius whose flows differ by less than
 // tol_px + tol_rel x the larger flow: one rigid object moves coherently, two neighbouring ones
-// rarely alike. Returns root -> member indices (into `points`). Candidate pairs come from a grid
-// (O(n + pairs), not all n^2 pairs), visited in the order the all-pairs loop would (a
-// ascending, then b > a ascending): the same unions, the same roots.
+// rarely alike. The link radius of a pair is the larger of its two points' `link_radius`
+// (pixels, > 0; see GeometricClassifierOptions::cluster_radius_flow_fraction). Returns root ->
+// member indices (into `points`). Candidate pairs come from a grid (O(n + pairs), not all n^2
+// pairs), visited in the order the all-pairs loop would (a ascending, then b > a ascending):
+// the same unions, the same roots.
 std::unordered_map<int, std::vector<size_t>> GroupByFlow(const std::vector<Eigen::Vector2d>& points,
                                                          const std::vector<Eigen::Vector2d>& flows,
-                                                         double radius, double tol_px,
-                                                         double tol_rel) {
+                                                         const std::vector<double>& link_radius,
+                                                         double tol_px, double tol_rel) {
   const size_t m = points.size();
+  std::unordered_map<int, std::vector<size_t>> groups;
+  if (m == 0) return groups;
   std::vector<int> parent(m);
   for (size_t a = 0; a < m; ++a) parent[a] = static_cast<int>(a);
   auto find = [&](int a) {
     while (parent[a] != a) a = parent[a] = parent[parent[a]];
     return a;
   };
-  const NeighborGrid grid(points, radius);
+  const double max_radius = *std::max_element(link_radius.begin(), link_radius.end());
+  const NeighborGrid grid(points, max_radius);
   std::vector<size_t> near;
   for (size_t a = 0; a < m; ++a) {
     grid.Neighbors(a, &near);
     for (size_t b : near) {
       if (b <= a) continue;
+      const double r = std::max(link_radius[a], link_radius[b]);
+      if ((points[a] - points[b]).squaredNorm() > r * r) continue;
       const double tol = tol_px + tol_rel * std::max(flows[a].norm(), flows[b].norm());
       if ((flows[a] - flows[b]).norm() > tol) continue;
       parent[find(static_cast<int>(a))] = find(static_cast<int>(b));
     }
   }
-  std::unordered_map<int, std::vector<size_t>> groups;
   for (size_t a = 0; a < m; ++a) groups[find(static_cast<int>(a))].push_back(a);
   return groups;
 }
@@ -129,7 +135,11 @@ void GeometricClassifierOptions::Check() const {
   if (!(object_depth_road_tolerance >= 0.0)) fail("object_depth_road_tolerance", "must be >= 0");
   if (hull_min_tracks < 0) fail("hull_min_tracks", "must be >= 0");
   if (mask_min_tracks < 1) fail("mask_min_tracks", "must be >= 1");
-  if (!(cluster_radius_px >= 0.0)) fail("cluster_radius_px", "must be >= 0");
+  if (!(cluster_radius_px > 0.0)) fail("cluster_radius_px", "must be > 0");
+  if (!(cluster_radius_flow_fraction >= 0.0 && std::isfinite(cluster_radius_flow_fraction))) {
+    fail("cluster_radius_flow_fraction", "must be a finite value >= 0");
+  }
+  if (!(cluster_max_radius_px >= 0.0)) fail("cluster_max_radius_px", "must be >= 0");
   if (!(cluster_flow_tolerance_px >= 0.0)) fail("cluster_flow_tolerance_px", "must be >= 0");
   if (!(cluster_flow_tolerance_rel >= 0.0)) fail("cluster_flow_tolerance_rel", "must be >= 0");
 }
@@ -507,13 +517,14 @@ struct GeometricClassifier::Impl {
     }
     if (static_cast<int>(movers.size()) < options.mask_min_tracks) return;
     std::vector<Eigen::Vector2d> mp(movers.size()), mf(movers.size());
+    std::vector<double> mr(movers.size());
     for (size_t a = 0; a < movers.size(); ++a) {
       mp[a] = p0[movers[a]];
       mf[a] = d[movers[a]];
+      mr[a] = LinkRadius(evidences[movers[a]]);
     }
-    const std::unordered_map<int, std::vector<size_t>> groups =
-        GroupByFlow(mp, mf, options.cluster_radius_px, options.cluster_flow_tolerance_px,
-                    options.cluster_flow_tolerance_rel);
+    const std::unordered_map<int, std::vector<size_t>> groups = GroupByFlow(
+        mp, mf, mr, options.cluster_flow_tolerance_px, options.cluster_flow_tolerance_rel);
     const NeighborGrid grid(p0, options.cluster_radius_px);
     std::vector<size_t> queue, near;
     std::vector<double> ps, bs;
@@ -909,7 +920,7 @@ struct GeometricClassifier::Impl {
       moving_points.emplace_back(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
       grows.push_back(evidences[i].z >= options.dense_grow_seed_min_z);
     }
-    FillTrackClusters(vectors, d, r.labels, &rep.track_groups);
+    FillTrackClusters(vectors, d, evidences, r.labels, !unobservable, &rep.track_groups);
     rep.timings.masks_ms = watch.LapMs();
     const bool have_dense = options.dense && !gray.empty() && scored &&
                             Dense(prev_gray, gray, ego, background_H, flow_noise,
@@ -939,6 +950,16 @@ struct GeometricClassifier::Impl {
     return r;
   }
 
+  // Link radius of one moving track for GroupByFlow, pixels: grows with how far its flow is
+  // from a static point's (see cluster_radius_flow_fraction).
+  double LinkRadius(const Evidence& ev) const {
+    double residual = std::max(std::abs(ev.perp), ev.back);
+    if (ev.has_ground) residual = std::max(residual, ev.ground);
+    if (ev.has_fast) residual = std::max(residual, ev.fast);
+    return std::clamp(options.cluster_radius_flow_fraction * residual, options.cluster_radius_px,
+                      std::max(options.cluster_radius_px, options.cluster_max_radius_px));
+  }
+
   // Radius of the discs around a group's tracks, pixels. A hulled group's hull already covers
   // what lies between its tracks; its discs add what lies beyond them, and how much of an
   // object does scales with its size in the image, for which its de-rotated flow (pixels per
@@ -963,20 +984,22 @@ struct GeometricClassifier::Impl {
   // mask_radius_flow_fraction): `derotated` is each vector's de-rotated flow.
   void FillTrackClusters(const std::vector<FlowVector>& vectors,
                          const std::vector<Eigen::Vector2d>& derotated,
-                         const std::vector<VectorLabel>& labels,
+                         const std::vector<Evidence>& evidences,
+                         const std::vector<VectorLabel>& labels, bool scale_links,
                          std::vector<TrackGroup>* track_groups) {
     std::vector<size_t> movers;
     for (size_t i = 0; i < vectors.size(); ++i) {
       if (labels[i] == VectorLabel::kMoving) movers.push_back(i);
     }
     std::vector<Eigen::Vector2d> ends(movers.size()), flows(movers.size());
+    std::vector<double> radii(movers.size());
     for (size_t a = 0; a < movers.size(); ++a) {
       ends[a] = vectors[movers[a]].p1;
       flows[a] = vectors[movers[a]].p1 - vectors[movers[a]].p0;
+      radii[a] = scale_links ? LinkRadius(evidences[movers[a]]) : options.cluster_radius_px;
     }
-    std::unordered_map<int, std::vector<size_t>> groups =
-        GroupByFlow(ends, flows, options.cluster_radius_px, options.cluster_flow_tolerance_px,
-                    options.cluster_flow_tolerance_rel);
+    std::unordered_map<int, std::vector<size_t>> groups = GroupByFlow(
+        ends, flows, radii, options.cluster_flow_tolerance_px, options.cluster_flow_tolerance_rel);
     for (auto& [root, members] : groups) {
       for (size_t& k : members) k = movers[k];  // -> vector indices
     }

@@ -173,9 +173,23 @@ struct GeometricClassifierOptions {
   // smaller groups (a far pedestrian has two or three tracks), but as regions they are mostly
   // a thin pole's or a lane edge's slipping tracks.
   int mask_min_tracks = 3;
-  double cluster_radius_px = 40.0;
+  double cluster_radius_px = 40.0;  // (> 0)
   double cluster_flow_tolerance_px = 1.5;
   double cluster_flow_tolerance_rel = 0.25;
+  // ... where "closer than" grows with the tracks' de-rotated flow: two tracks link within
+  // max(cluster_radius_px, cluster_radius_flow_fraction x the larger of their de-rotated
+  // flows), at most cluster_max_radius_px (pixels per pixel of flow, >= 0, 0 = the fixed
+  // radius; pixels, >= 0). A near object is large in the image and flows fast, and its few
+  // tracks (a car's panels have no corners) lie far apart: an overtaking car beside us flows
+  // 25-30 px per frame with its 4-10 tracks 40-75 px apart, and at a fixed 40 px no three of
+  // them linked, so it had no mask at all in its first frames. The same grouping finds the
+  // groups the object extent grows. Measured on the 9 synthetic scenes (run + eval) against
+  // the fixed radius: mask F overtake 0.559 -> 0.661, stop-and-go 0.608 -> 0.684, bumpy 0.673 ->
+  // 0.688, oncoming 0.617 -> 0.634, curve 0.630 -> 0.642, crossing 0.589 -> 0.575 (three false
+  // movers on a near parked car's edge link in one frame), the others unchanged; mean 0.647 ->
+  // 0.670 (fraction 2: 0.655, 3: 0.668, 5: 0.670; 4 with at most 90 px: 0.664, 180 px: 0.671).
+  double cluster_radius_flow_fraction = 4.0;
+  double cluster_max_radius_px = 120.0;
   // Dense pixels count only within this distance of the track-based mask (discs and hulls),
   // full-resolution pixels (0 = anywhere).
   int dense_support_px = 12;

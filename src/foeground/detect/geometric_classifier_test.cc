@@ -1,5 +1,6 @@
 #include "foeground/detect/geometric_classifier.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -29,9 +30,10 @@ struct World {
     kAttached,
     kLeadTop,
     kFar,
-    kSmall
+    kSmall,
+    kOvertaking
   };
-  static constexpr int kNumKinds = 10;
+  static constexpr int kNumKinds = 11;
   struct Point {
     Eigen::Vector3d X;  // world position at frame 0
     Kind kind;
@@ -48,8 +50,12 @@ struct World {
   // 0.8..2.5 m up), from a third stream.
   // with_small: a 0.25 m cube 8 m ahead (at frame 0) and 2 m to the left, 0.2..0.45 m above the
   // road, crossing like the pedestrian (a ball, a small animal), from a fourth stream.
+  // with_overtaking: four corners of a car overtaking us in the left lane at 1.6 times our speed,
+  // 0.8 m above the road, 5.8..9.5 m ahead at frame 0, 44 px apart in the image (a car's side
+  // panels have no corners between).
   explicit World(bool with_oncoming = false, bool with_canopy = false, bool with_attached = false,
-                 bool with_lead_top = false, bool with_small = false) {
+                 bool with_lead_top = false, bool with_small = false,
+                 bool with_overtaking = false) {
     camera.width = 1280;
     camera.height = 720;
     camera.K << 900, 0, 640, 0, 900, 380, 0, 0, 1;
@@ -90,6 +96,11 @@ struct World {
       const double side = i % 2 ? 1.0 : -1.0;
       points.push_back({{side * (5.0 + 3.0 * u(rng3)), height - 0.8 - 1.7 * u(rng3), 60.0}, kFar});
     }
+    for (const double column : {300.0, 344.0, 388.0, 432.0}) {
+      if (!with_overtaking) break;
+      const double x = -2.2, z = -x * 900.0 / (640.0 - column);
+      points.push_back({{x, height - 0.8, z}, kOvertaking});
+    }
     std::mt19937 rng4(7);
     for (int i = 0; with_small && i < 12; ++i) {
       points.push_back(
@@ -121,6 +132,8 @@ struct World {
         return p.X + Eigen::Vector3d(-1.5 / fps * t, 0, 0);
       case kOncoming:
         return p.X - Eigen::Vector3d(0, 0, Step() * t);
+      case kOvertaking:
+        return p.X + Eigen::Vector3d(0, 0, 1.6 * Step() * t);
       case kAttached: {  // X is in the camera frame
         Eigen::Vector3d c;
         Eigen::Matrix3d R_cw;
@@ -516,6 +529,39 @@ TEST(GeometricClassifier, SlowFarObjectsMaskIsNotAHalo) {
   }
 }
 
+// A near object is large in the image and its few tracks lie far apart: the overtaking car's
+// four corners are 41.6-42.8 px apart after one frame, flowing 7-19 px per frame toward the FOE
+// while the background flows away from it. With a fixed 40 px link radius no two of them link
+// and the car has no group (no hull, no mask region); linked within 4 x their residual flow
+// (cluster_radius_flow_fraction), the four are one group.
+TEST(GeometricClassifier, NearObjectsTracksLinkOverTheirSize) {
+  const World w(false, false, false, false, false, /*with_overtaking=*/true);
+  for (const bool scaled : {true, false}) {
+    GeometricClassifierOptions o = SparseOnly();
+    if (!scaled) o.cluster_radius_flow_fraction = 0.0;
+    GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, o);
+    std::mt19937 rng(21);
+    std::vector<World::Kind> kinds;
+    GeometricReport rep;
+    const FrameResult r = c.Classify(1, w.Vectors(1, &kinds, &rng), {}, {}, &rep);
+    const Tally tally = Count(r, kinds);
+    ASSERT_EQ(tally.n[World::kOvertaking], 4);
+    EXPECT_EQ(tally.moving[World::kOvertaking], 4) << "scaled " << scaled;
+    int largest = 0;  // the most overtaking-car tracks in one group's box
+    for (const TrackGroup& g : rep.track_groups) {
+      int in = 0;
+      for (size_t i = 0; i < kinds.size(); ++i) {
+        const cv::Point p(cvRound(r.vectors[i].p1.x()), cvRound(r.vectors[i].p1.y()));
+        in += kinds[i] == World::kOvertaking &&
+              (g.box + cv::Size(1, 1)).contains(p);  // boundingRect excludes the far edges
+      }
+      largest = std::max(largest, in);
+    }
+    std::printf("[ scaled %d ] overtaking car: %d of 4 tracks in one group\n", scaled, largest);
+    EXPECT_EQ(largest, scaled ? 4 : 0);
+  }
+}
+
 // Object size in metres where the road gives the depth. By the last frame the pedestrian
 // (0.4 x 1.7 m = 0.7 m^2) is 5.6 m away and an object; the 0.25 m cube (0.06 m^2) is 3.6 m away,
 // where its mask region with the discs (measured: a 101 x 104 px box, so at most 0.17 m^2 at
@@ -573,6 +619,15 @@ TEST(GeometricClassifier, RejectsBadMaskOptions) {
   EXPECT_THROW(o.Check(), std::invalid_argument);
   o = GeometricClassifierOptions();
   o.max_foe_sigma_px = 0.0;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+  o = GeometricClassifierOptions();
+  o.cluster_radius_px = 0.0;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+  o = GeometricClassifierOptions();
+  o.cluster_radius_flow_fraction = -1.0;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+  o = GeometricClassifierOptions();
+  o.cluster_max_radius_px = -1.0;
   EXPECT_THROW(o.Check(), std::invalid_argument);
   o = GeometricClassifierOptions();
   o.unobservable_homography.threshold_px = -1.0;
