@@ -176,18 +176,24 @@ struct GeometricClassifierOptions {
   double cluster_radius_px = 40.0;  // (> 0)
   double cluster_flow_tolerance_px = 1.5;
   double cluster_flow_tolerance_rel = 0.25;
-  // ... where "closer than" grows with the tracks' de-rotated flow: two tracks link within
-  // max(cluster_radius_px, cluster_radius_flow_fraction x the larger of their de-rotated
-  // flows), at most cluster_max_radius_px (pixels per pixel of flow, >= 0, 0 = the fixed
-  // radius; pixels, >= 0). A near object is large in the image and flows fast, and its few
-  // tracks (a car's panels have no corners) lie far apart: an overtaking car beside us flows
-  // 25-30 px per frame with its 4-10 tracks 40-75 px apart, and at a fixed 40 px no three of
-  // them linked, so it had no mask at all in its first frames. The same grouping finds the
-  // groups the object extent grows. Measured on the 9 synthetic scenes (run + eval) against
-  // the fixed radius: mask F overtake 0.559 -> 0.661, stop-and-go 0.608 -> 0.684, bumpy 0.673 ->
-  // 0.688, oncoming 0.617 -> 0.634, curve 0.630 -> 0.642, crossing 0.589 -> 0.575 (three false
-  // movers on a near parked car's edge link in one frame), the others unchanged; mean 0.647 ->
-  // 0.670 (fraction 2: 0.655, 3: 0.668, 5: 0.670; 4 with at most 90 px: 0.664, 180 px: 0.671).
+  // ... where "closer than" grows with how far the tracks' flow is from a static point's: two
+  // tracks link within max(cluster_radius_px, cluster_radius_flow_fraction x the larger of
+  // their residuals), at most cluster_max_radius_px (the residual: the largest of the
+  // direction test's offset from the radial line, the flow toward the FOE, the deficit against
+  // the road and the excess over the object-depth bound, pixels per frame; fraction >= 0,
+  // 0 = the fixed radius; pixels, >= 0). A near mover is large in the image and its residual
+  // is large, and its few tracks (a car's panels have no corners) lie far apart: an overtaking
+  // car beside us flows 25-30 px per frame toward the FOE with its 4-10 tracks 40-75 px apart,
+  // and at a fixed 40 px no three of them linked, so it had no mask at all in its first frames.
+  // Not the flow itself: near static structure flows fast too, and its few false movers (a
+  // parked car's edge) would link into one region. The same grouping finds the groups the
+  // object extent grows. Not in the unobservable-translation fallback, whose residuals hold
+  // the parallax of a hand-held camera's near background (DAVIS mask F 0.450 -> 0.420 with
+  // it). Measured on the 9 synthetic scenes (run + eval) against the fixed radius: mask F
+  // overtake 0.559 -> 0.673, stop-and-go 0.608 -> 0.684, oncoming 0.617 -> 0.637, bumpy 0.673
+  // -> 0.688, curve 0.630 -> 0.637, the other four unchanged; mean 0.647 -> 0.673 (fraction 3:
+  // 0.672, 5: 0.673; at most 180 px: 0.674; the flow instead of the residual: 0.670, crossing
+  // 0.589 -> 0.575); object precision overtake 0.635 -> 0.860, stop-and-go 0.191 -> 0.583.
   double cluster_radius_flow_fraction = 4.0;
   double cluster_max_radius_px = 120.0;
   // Dense pixels count only within this distance of the track-based mask (discs and hulls),
