@@ -193,7 +193,8 @@ struct GeometricClassifierOptions {
   // overtake 0.559 -> 0.673, stop-and-go 0.608 -> 0.684, oncoming 0.617 -> 0.637, bumpy 0.673
   // -> 0.688, curve 0.630 -> 0.637, the other four unchanged; mean 0.647 -> 0.673 (fraction 3:
   // 0.672, 5: 0.673; at most 180 px: 0.674; the flow instead of the residual: 0.670, crossing
-  // 0.589 -> 0.575); object precision overtake 0.635 -> 0.860, stop-and-go 0.191 -> 0.583.
+  // 0.589 -> 0.575); object precision overtake 0.635 -> 0.860, stop-and-go 0.191 -> 0.583, oncoming
+  // 0.806 -> 0.758.
   double cluster_radius_flow_fraction = 4.0;
   double cluster_max_radius_px = 120.0;
   // Dense pixels count only within this distance of the track-based mask (discs and hulls),
