@@ -119,7 +119,7 @@ void GeometricClassifierOptions::Check() const {
   if (!(object_metric_max_distance_m > 0.0)) fail("object_metric_max_distance_m", "must be > 0");
   if (!(aperture_max_inflation >= 1.0)) fail("aperture_max_inflation", "must be >= 1");
   if (min_support_tracks < 0) fail("min_support_tracks", "must be >= 0");
-  if (!(support_radius_px >= 0.0)) fail("support_radius_px", "must be >= 0");
+  if (!(support_radius_px > 0.0)) fail("support_radius_px", "must be > 0");
   if (dense_min_tracks < 1) fail("dense_min_tracks", "must be >= 1");
   if (!(dense_grow_flow_tolerance_px >= 0.0)) fail("dense_grow_flow_tolerance_px", "must be >= 0");
   if (!(dense_grow_flow_tolerance_rel >= 0.0)) {
@@ -878,13 +878,27 @@ struct GeometricClassifier::Impl {
         if (r.labels[i] == VectorLabel::kMoving) movers.push_back(i);
       }
       std::vector<Eigen::Vector2d> ends(movers.size());
-      for (size_t k = 0; k < movers.size(); ++k) ends[k] = vectors[movers[k]].p1;
-      const NeighborGrid grid(ends, options.support_radius_px);
+      std::vector<double> radii(movers.size(), options.support_radius_px);
+      for (size_t k = 0; k < movers.size(); ++k) {
+        ends[k] = vectors[movers[k]].p1;
+        // Near movers' tracks lie far apart: the support radius grows as the link radius of
+        // the mask's groups does (cluster_radius_flow_fraction), and not in the fallback.
+        if (!unobservable) {
+          radii[k] = std::max(options.support_radius_px, LinkRadius(evidences[movers[k]]));
+        }
+      }
+      const double max_radius =
+          radii.empty() ? options.support_radius_px : *std::max_element(radii.begin(), radii.end());
+      const NeighborGrid grid(ends, max_radius);
       std::vector<size_t> near;
       for (size_t k = 0; k < movers.size(); ++k) {
         const size_t a = movers[k];
         grid.Neighbors(k, &near);
-        const int support = static_cast<int>(near.size());
+        int support = 0;
+        for (size_t b : near) {
+          const double rr = std::max(radii[k], radii[b]);
+          support += (ends[b] - ends[k]).squaredNorm() <= rr * rr;
+        }
         if (support < options.min_support_tracks) {
           r.labels[a] = VectorLabel::kStatic;
           r.p_moving[a] = std::min(r.p_moving[a], 0.5);

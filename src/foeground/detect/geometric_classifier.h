@@ -133,8 +133,14 @@ struct GeometricClassifierOptions {
   // measurement is rejected when farther than gate_sigma from the prediction (after 3 frames).
   double speed_process_noise = 0.08;
   double scale_gate_sigma = 4.0;
-  // A moving track needs this many other moving tracks within support_radius_px (pixels) to
-  // keep its label (0 = no such requirement).
+  // A moving track needs this many other moving tracks within support_radius_px (pixels, > 0)
+  // to keep its label (0 = no such requirement). The radius grows with the tracks' residual
+  // flow as the groups' link radius does (cluster_radius_flow_fraction, cluster_max_radius_px;
+  // not in the unobservable-translation fallback): a near mover's few tracks lie far apart.
+  // Measured on the 9 synthetic scenes (run + eval) with the link radius already scaled: mask F
+  // stop-and-go 0.684 -> 0.727, overtake 0.673 -> 0.681, straight 0.632 -> 0.626, the others
+  // within 0.001; mean 0.673 -> 0.678; classify oncoming 0.874 -> 0.875; Udacity and KITTI
+  // objects unchanged.
   int min_support_tracks = 1;
   double support_radius_px = 50.0;
   // Evidence z-score at which a frame is neutral for a track (see FrameLogOdds).
@@ -230,6 +236,8 @@ struct GeometricClassifierOptions {
   // oncoming 0.596 -> 0.617, overtake 0.545 -> 0.559, bumpy 0.663 -> 0.673; straight,
   // lead-vehicle and crossing -0.001 to -0.002; 0.1: 0.644, 0.3: 0.649); DAVIS 0.458 -> 0.450
   // (0.3: 0.447); Udacity and KITTI objects unchanged, their mask area +0.3 % and +0.7 %.
+  // With session 7's flow-scaled link and support radii: mean 0.674 -> 0.678 (stop-and-go
+  // 0.717 -> 0.727, oncoming 0.626 -> 0.638, overtake 0.670 -> 0.681).
   double dense_grow_flow_tolerance_rel = 0.2;
   // Only moving tracks whose flow this frame is at least this many sigmas from a static
   // point's (their single-frame evidence z, not the summed one) seed a region (>= 0; 0 = every

@@ -70,18 +70,20 @@ TEST(Pipeline, AttentionPutsTracksOnMovingObjects) {
   EXPECT_GE(with.F(), without.F() - 0.02) << with.F() << " vs " << without.F();
 }
 
-// Dense region growing with a flow tolerance relative to the seed's flow: a car crossing close
-// in front of a stopped vehicle has flat, textureless panels whose DIS flow varies across the
-// body by more than a fixed 0.3 px, and the grown region stopped short of them. Measured here
-// (640x360, 60 frames): mask F 0.542 vs 0.526 (at 960x540: 0.608 vs 0.540); half the gain is
-// asserted.
-TEST(Pipeline, RelativeGrowthToleranceFillsACrossingCarsPanels) {
-  const synth::SynthSequence seq = SmallSequence("stop-and-go", 60);
+// Dense region growing with a flow tolerance relative to the seed's flow: an oncoming car comes
+// closer, so its flow field varies across its body in proportion to its flow (and DIS's error
+// grows with the displacement), and with a fixed 0.3 px the grown region stopped short of its
+// flat panels. Measured here (640x360, 60 frames): mask F 0.658 vs 0.646 (at 960x540: 0.638
+// vs 0.626); half the gain is asserted. (Session 6 measured this on stop-and-go, 0.542 vs
+// 0.526; since session 7's flow-scaled link radius fills that crossing car by its tracks'
+// hull, the growth adds nothing there at this size: 0.574 either way.)
+TEST(Pipeline, RelativeGrowthToleranceFillsAnOncomingCarsPanels) {
+  const synth::SynthSequence seq = SmallSequence("oncoming", 60);
   PipelineOptions relative;
   PipelineOptions fixed = relative;
   fixed.geometric.dense_grow_flow_tolerance_rel = 0.0;
   const Coverage with = RunPipeline(seq, relative), without = RunPipeline(seq, fixed);
-  EXPECT_GT(with.F(), without.F() + 0.008) << with.F() << " vs " << without.F();
+  EXPECT_GT(with.F(), without.F() + 0.006) << with.F() << " vs " << without.F();
 }
 
 TEST(Pipeline, RejectsBadAttentionOptions) {
