@@ -857,6 +857,7 @@ struct GeometricClassifier::Impl {
     }
 
     // Temporal evidence per track.
+    std::vector<char> saturated(n, 0);  // log-odds at their clamp (support_exempts_saturated)
     for (size_t i = 0; i < n; ++i) {
       if (r.labels[i] == VectorLabel::kOutlier) continue;
       if (scored) {
@@ -867,11 +868,18 @@ struct GeometricClassifier::Impl {
       const TrackEvidence::State& st = evidence.Update(vectors[i].track_id, frame_index, l);
       r.labels[i] = st.moving ? VectorLabel::kMoving : VectorLabel::kStatic;
       r.p_moving[i] = Sigmoid(st.log_odds);
+      // ... and that moves in the image: a track that stays put is fixed to the camera (a
+      // reflection, dirt on the lens) as often as it is on a vehicle keeping our speed.
+      // Not in the unobservable-translation fallback, whose residuals hold a hand-held camera's
+      // parallax, persistent on the near background (DAVIS mask F 0.450 -> 0.445 with it).
+      saturated[i] = !unobservable && st.log_odds >= options.evidence.max_log_odds &&
+                     d[i].norm() > 3.0 * options.flow_noise_px;
     }
     evidence.Prune(frame_index);
     PruneAccumulators(frame_index);
     // A moving object shows on more than one feature; a lone "moving" track is far more often
-    // a bad LK match (lane-marking aperture, occlusion edge). Lone movers are reported static.
+    // a bad LK match (lane-marking aperture, occlusion edge). Lone movers are reported static,
+    // unless their evidence is saturated (support_exempts_saturated).
     if (options.min_support_tracks > 0) {
       std::vector<size_t> movers;
       for (size_t i = 0; i < n; ++i) {
@@ -899,7 +907,8 @@ struct GeometricClassifier::Impl {
           const double rr = std::max(radii[k], radii[b]);
           support += (ends[b] - ends[k]).squaredNorm() <= rr * rr;
         }
-        if (support < options.min_support_tracks) {
+        if (support < options.min_support_tracks &&
+            !(options.support_exempts_saturated && saturated[a])) {
           r.labels[a] = VectorLabel::kStatic;
           r.p_moving[a] = std::min(r.p_moving[a], 0.5);
         }

@@ -143,6 +143,22 @@ struct GeometricClassifierOptions {
   // objects unchanged.
   int min_support_tracks = 1;
   double support_radius_px = 50.0;
+  // ... except a lone mover whose evidence is saturated (its log-odds at
+  // evidence.max_log_odds: clear evidence over several frames, e.g. z >= 5 for seven frames
+  // running, or z >= 6.25 for three) and that moves in the image (de-rotated flow above 3
+  // flow_noise_px: what stays put may be fixed to the camera, a reflection or dirt on the
+  // lens, as well as on a vehicle keeping our speed); not in the unobservable-translation
+  // fallback (its residuals hold a hand-held camera's parallax: DAVIS mask F 0.450 -> 0.445
+  // with it). A far pedestrian or cyclist has a single
+  // track at a sparse front end's density, while a bad match (an occlusion edge, a track slipping
+  // along a lane marking) rarely looks like a mover that clearly for that long. Measured on
+  // classify's synthetic tracks of the crossing scene over five scene seeds (3..7; the pedestrian
+  // and the cyclist have one or two tracks each): moving-vector F 0.936, 0.960, 0.655, 0.888, 0.920
+  // -> 0.952, 0.986, 0.898, 0.922, 0.971; straight, lead-vehicle and oncoming within 0.002. On
+  // `run`'s own LK tracks (9 synthetic scenes, run + eval) the masks do not change but for
+  // lead-vehicle 0.785 -> 0.784, moving-vector F mean 0.584 -> 0.581; Udacity and KITTI
+  // objects unchanged.
+  bool support_exempts_saturated = true;
   // Evidence z-score at which a frame is neutral for a track (see FrameLogOdds).
   double neutral_z = 2.5;
   // Known vehicle speed (e.g. CAN/GPS), km/h; when given, the scale is not estimated but the

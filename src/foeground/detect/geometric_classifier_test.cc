@@ -562,6 +562,81 @@ TEST(GeometricClassifier, NearObjectsTracksLinkOverTheirSize) {
   }
 }
 
+// A lone mover: a far pedestrian 30 m ahead, 4 m to the left, walking left at 1.5 m/s, seen by a
+// single track (a sparse front end's density), 2.3 px per frame across the radial line, 66 px
+// or more from any other mover. Its evidence saturates within a few frames, and with
+// support_exempts_saturated it keeps its label; without, the support rule reports it static.
+// A bad match that lasts two frames (a fresh track 6 px off its road neighbour's flow in frames
+// 6 and 7, then lost: an occlusion edge) is still reported static: two frames of evidence do
+// not saturate.
+TEST(GeometricClassifier, SaturatedLoneMoverKeepsItsLabelALoneGlitchDoesNot) {
+  const World w;
+  constexpr std::int64_t kWalker = 1000000, kGlitch = 1000001;
+  auto project = [&](const Eigen::Vector3d& X, int t) {
+    Eigen::Vector3d c;
+    Eigen::Matrix3d R;
+    w.Pose(t, &c, &R);
+    return Eigen::Vector2d((w.camera.K * (R * (X - c))).hnormalized());
+  };
+  auto walker = [&](int t) {
+    return Eigen::Vector3d(-4.0 - 1.5 / w.fps * t, w.height - 1.0, 30.0);
+  };
+  for (const bool exempt : {true, false}) {
+    GeometricClassifierOptions o = SparseOnly();
+    o.support_exempts_saturated = exempt;
+    GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, o);
+    std::mt19937 rng(31);
+    std::normal_distribution<double> noise(0.0, 0.2);
+    std::vector<World::Kind> kinds;
+    std::int64_t glitch_id = -1;
+    for (int t = 1; t <= 10; ++t) {
+      std::vector<FlowVector> v = w.Vectors(t, &kinds, &rng);
+      FlowVector f;
+      f.track_id = kWalker;
+      f.p0 = project(walker(t - 1), t - 1) + Eigen::Vector2d(noise(rng), noise(rng));
+      f.p1 = project(walker(t), t) + Eigen::Vector2d(noise(rng), noise(rng));
+      v.push_back(f);
+      size_t glitch = v.size();
+      if (t == 6 || t == 7) {  // a bad match beside a road track, 6 px across its radial line
+        for (size_t i = 0; i + 1 < v.size(); ++i) {
+          // At frame 6 the first road track well below the horizon on the left, away from every
+          // mover; at frame 7 the same track.
+          if (glitch_id < 0 && kinds[i] == World::kRoad && v[i].p0.y() > 500 && v[i].p0.y() < 560 &&
+              v[i].p0.x() < 400) {
+            glitch_id = v[i].track_id;
+          }
+          if (v[i].track_id == glitch_id) glitch = i;
+        }
+        ASSERT_LT(glitch, v.size() - 1) << "no road track for the glitch at frame " << t;
+        FlowVector g = v[glitch];
+        g.track_id = kGlitch;
+        const Eigen::Vector2d radial = (g.p0 - Eigen::Vector2d(640, 380)).normalized();
+        g.p1 += 6.0 * Eigen::Vector2d(-radial.y(), radial.x());
+        v.insert(v.end() - 1, g);
+        glitch = v.size() - 2;
+      }
+      GeometricReport rep;
+      const FrameResult r = c.Classify(t, v, {}, {}, &rep);
+      const VectorLabel walker_label = r.labels.back();
+      // The glitch is a clear outlier: one frame's log-odds, 0.8 (z - 2.5) (FrameLogOdds), above
+      // the hysteresis' on = 1.5, so that it is moving before the support rule. It is reported
+      // static all the same: two frames do not saturate a fresh track's log-odds.
+      if (t == 6 || t == 7) EXPECT_GT(rep.z[glitch], 2.5 + 1.5 / 0.8) << "frame " << t;
+      if (t == 6 || t == 7) {
+        EXPECT_NE(r.labels[glitch], VectorLabel::kMoving) << "frame " << t << " exempt " << exempt;
+      }
+      if (t == 10) {
+        std::printf("[ exempt %d ] lone walker p_moving %.3f, label %s\n", exempt,
+                    r.p_moving.back(), LabelName(walker_label));
+        // Its evidence is clear either way; the support rule caps a dropped mover's at 0.5.
+        EXPECT_GT(r.p_moving.back(), exempt ? 0.99 : 0.49);
+        EXPECT_LE(r.p_moving.back(), exempt ? 1.0 : 0.5);
+        EXPECT_EQ(walker_label, exempt ? VectorLabel::kMoving : VectorLabel::kStatic);
+      }
+    }
+  }
+}
+
 // Object size in metres where the road gives the depth. By the last frame the pedestrian
 // (0.4 x 1.7 m = 0.7 m^2) is 5.6 m away and an object; the 0.25 m cube (0.06 m^2) is 3.6 m away,
 // where its mask region with the discs (measured: a 101 x 104 px box, so at most 0.17 m^2 at
