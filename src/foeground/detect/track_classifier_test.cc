@@ -138,6 +138,13 @@ SyntheticTracks MakeSyntheticTracks(const std::string& scenario, int num_frames,
 
 struct Score {
   int tp = 0, fp = 0, fn = 0, tn = 0;
+  Score& operator+=(const Score& o) {
+    tp += o.tp;
+    fp += o.fp;
+    fn += o.fn;
+    tn += o.tn;
+    return *this;
+  }
   double Precision() const { return tp + fp ? static_cast<double>(tp) / (tp + fp) : 0.0; }
   double Recall() const { return tp + fn ? static_cast<double>(tp) / (tp + fn) : 0.0; }
   double F() const {
@@ -309,33 +316,44 @@ TEST(TrackClassifier, SingleFramePairOfCorrespondences) {
 }
 
 // Moving-vector F-measure on synthetic tracks (0.2 px noise, 5 % dropouts, 2 % track deaths per
-// frame), 60 frames at 20 fps, per scenario and mode. The thresholds are the measured values
-// (see the printed lines) minus a margin, not targets: the target of F >= 0.9 in
-// geometric mode is reached causally on crossing and lead-vehicle (crossing 0.936, lead-vehicle
-// 0.936, straight 0.879, oncoming 0.874) and offline on all four (0.963, 0.937, 0.921, 0.931). The
+// frame), 60 frames at 20 fps, per scenario and mode, pooled over five scene seeds: the seed
+// places the objects and the clutter, and one scene alone is a noisy sample (geometric causal F
+// on crossing spans 0.898-0.986 over these five seeds, on straight 0.858-0.960). The thresholds
+// are the measured pooled values (see the printed lines) minus a margin, not targets: the
 // data are deterministic (fixed seeds); the margin covers floating-point differences between
 // platforms.
 struct Expectation {
   const char* scenario;
   double min_f_geometric;
   double min_f_paper;
-  double min_f_offline;  // the 0.9, held with whole tracks on every scenario
+  double min_f_offline;
 };
+
+constexpr std::uint64_t kSceneSeeds[] = {3, 4, 5, 6, 7};
 
 class TrackClassifierScenario : public ::testing::TestWithParam<Expectation> {};
 
 TEST_P(TrackClassifierScenario, MovingVectorFMeasure) {
   const Expectation e = GetParam();
-  const SyntheticTracks data = MakeSyntheticTracks(e.scenario, 60);
-  const Score geometric = ScoreResults(Classify(data, DetectionMode::kGeometric, false), data);
-  const Score paper = ScoreResults(Classify(data, DetectionMode::kPaper, false), data);
-  const Score offline = ScoreResults(Classify(data, DetectionMode::kGeometric, true), data);
+  Score geometric, paper, offline;
+  for (const std::uint64_t seed : kSceneSeeds) {
+    const SyntheticTracks data = MakeSyntheticTracks(e.scenario, 60, 0.2, 0.05, 0.02, seed);
+    const Score g = ScoreResults(Classify(data, DetectionMode::kGeometric, false), data);
+    const Score p = ScoreResults(Classify(data, DetectionMode::kPaper, false), data);
+    const Score o = ScoreResults(Classify(data, DetectionMode::kGeometric, true), data);
+    std::printf(
+        "[ seed %d   ] %-13s moving=%5d | geometric P=%.3f R=%.3f F=%.3f | offline F=%.3f\n",
+        static_cast<int>(seed), e.scenario, g.tp + g.fn, g.Precision(), g.Recall(), g.F(), o.F());
+    geometric += g;
+    paper += p;
+    offline += o;
+  }
   std::printf(
       "[ scenario ] %-13s moving=%5d static=%6d | geometric P=%.3f R=%.3f F=%.3f | "
       "offline F=%.3f | paper P=%.3f R=%.3f F=%.3f\n",
       e.scenario, geometric.tp + geometric.fn, geometric.fp + geometric.tn, geometric.Precision(),
       geometric.Recall(), geometric.F(), offline.F(), paper.Precision(), paper.Recall(), paper.F());
-  ASSERT_GT(geometric.tp + geometric.fn, 200) << "too few moving vectors to measure";
+  ASSERT_GT(geometric.tp + geometric.fn, 500) << "too few moving vectors to measure";
   EXPECT_GE(geometric.F(), e.min_f_geometric);
   EXPECT_GE(paper.F(), e.min_f_paper);
   // Geometric mode's errors are mostly misses, not false alarms. The false ones (measured at
@@ -348,21 +366,25 @@ TEST_P(TrackClassifierScenario, MovingVectorFMeasure) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, TrackClassifierScenario,
-                         // Measured (geometric / paper): straight 0.879 / 0.028, lead-vehicle
-                         // 0.936 / 0.111, crossing 0.936 / 0.032, oncoming 0.874 / 0.227
-                         // (session 3: 0.519, 0.692, 0.912, 0.859; since then track sums
-                         // survive dropouts and the object extent joins the tops of cars ahead
-                         // to their bodies, also where they are too close to the FOE for the
-                         // direction test). Oncoming cars are caught by the object-depth test;
-                         // straight's remaining misses are the car ahead in its first ten
-                         // frames and the oncoming car 90..25 m out (1-2 tracks a frame, too
-                         // few for support); oncoming's, its third car, behind the other two.
-                         // Paper mode flags much of the nearer static structure, hence its low
-                         // precision.
-                         ::testing::Values(Expectation{"straight", 0.85, 0.01, 0.9},
-                                           Expectation{"lead-vehicle", 0.9, 0.08, 0.9},
-                                           Expectation{"crossing", 0.9, 0.015, 0.9},
-                                           Expectation{"oncoming", 0.84, 0.18, 0.9}),
+                         // Measured, pooled over the five seeds (geometric causal / offline /
+                         // paper): straight 0.910 / 0.940 / 0.025, lead-vehicle 0.938 / 0.956 /
+                         // 0.105, crossing 0.955 / 0.971 / 0.031, oncoming 0.870 / 0.916 / 0.216.
+                         // Seed 3 alone (the only scene before session 8): 0.879, 0.936, 0.952,
+                         // 0.876 (session 3: 0.519, 0.692, 0.912, 0.859; since then track sums
+                         // survive dropouts, the object extent joins the tops of cars ahead to
+                         // their bodies, also where they are too close to the FOE for the
+                         // direction test, and a lone mover with saturated evidence keeps its
+                         // label: crossing's far pedestrian and cyclist). Oncoming cars are
+                         // caught by the object-depth test, whose bound is as tight as the road
+                         // track closest below the car's foot: far out, a car's 1-2 tracks flow
+                         // 0.5-3 px per frame and the bound is loose by the gap to that track
+                         // (most of oncoming's misses, and straight's oncoming car); straight's
+                         // other misses are the car ahead in its first ten frames. Paper mode
+                         // flags much of the nearer static structure, hence its low precision.
+                         ::testing::Values(Expectation{"straight", 0.89, 0.015, 0.92},
+                                           Expectation{"lead-vehicle", 0.92, 0.08, 0.94},
+                                           Expectation{"crossing", 0.93, 0.015, 0.95},
+                                           Expectation{"oncoming", 0.85, 0.18, 0.9}),
                          [](const auto& info) {
                            std::string n = info.param.scenario;
                            for (char& c : n) c = c == '-' ? '_' : c;
