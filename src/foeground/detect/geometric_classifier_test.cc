@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -669,44 +670,37 @@ TEST(GeometricClassifier, ObjectsNearTheCameraAreSizedInMetres) {
   EXPECT_TRUE(contains(p, kinds, World::kPedestrian));
 }
 
+// Each bad value is rejected by Check() with a message that names the field.
 TEST(GeometricClassifier, RejectsBadMaskOptions) {
-  for (const double fraction : {-0.5, std::nan("")}) {
-    GeometricClassifierOptions o;
-    o.mask_radius_flow_fraction = fraction;
+  using O = GeometricClassifierOptions;
+  const struct {
+    const char* field;
+    std::function<void(O*)> set;
+  } cases[] = {
+      {"mask_radius_flow_fraction", [](O* o) { o->mask_radius_flow_fraction = -0.5; }},
+      {"mask_radius_flow_fraction", [](O* o) { o->mask_radius_flow_fraction = std::nan(""); }},
+      {"mask_max_radius_px", [](O* o) { o->mask_max_radius_px = -1; }},
+      {"dense_grow_seed_min_z", [](O* o) { o->dense_grow_seed_min_z = -1.0; }},
+      {"min_object_area_m2", [](O* o) { o->min_object_area_m2 = -1.0; }},
+      {"object_metric_max_distance_m", [](O* o) { o->object_metric_max_distance_m = 0.0; }},
+      {"max_foe_sigma_px", [](O* o) { o->max_foe_sigma_px = 0.0; }},
+      {"cluster_radius_px", [](O* o) { o->cluster_radius_px = 0.0; }},
+      {"cluster_radius_flow_fraction", [](O* o) { o->cluster_radius_flow_fraction = -1.0; }},
+      {"cluster_max_radius_px", [](O* o) { o->cluster_max_radius_px = -1.0; }},
+      {"support_radius_px", [](O* o) { o->support_radius_px = 0.0; }},
+      {"threshold_px", [](O* o) { o->unobservable_homography.threshold_px = -1.0; }},
+  };
+  for (const auto& c : cases) {
+    O o;
+    c.set(&o);
     try {
       o.Check();
-      ADD_FAILURE() << "accepted mask_radius_flow_fraction " << fraction;
+      ADD_FAILURE() << "accepted a bad " << c.field;
     } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find("mask_radius_flow_fraction"), std::string::npos);
+      EXPECT_NE(std::string(e.what()).find(c.field), std::string::npos)
+          << c.field << ": " << e.what();
     }
   }
-  GeometricClassifierOptions o;
-  o.mask_max_radius_px = -1;
-  EXPECT_THROW(o.Check(), std::invalid_argument);
-  o = GeometricClassifierOptions();
-  o.dense_grow_seed_min_z = -1.0;
-  EXPECT_THROW(o.Check(), std::invalid_argument);
-  o = GeometricClassifierOptions();
-  o.min_object_area_m2 = -1.0;
-  EXPECT_THROW(o.Check(), std::invalid_argument);
-  o = GeometricClassifierOptions();
-  o.object_metric_max_distance_m = 0.0;
-  EXPECT_THROW(o.Check(), std::invalid_argument);
-  o = GeometricClassifierOptions();
-  o.max_foe_sigma_px = 0.0;
-  EXPECT_THROW(o.Check(), std::invalid_argument);
-  o = GeometricClassifierOptions();
-  o.cluster_radius_px = 0.0;
-  EXPECT_THROW(o.Check(), std::invalid_argument);
-  o = GeometricClassifierOptions();
-  o.cluster_radius_flow_fraction = -1.0;
-  EXPECT_THROW(o.Check(), std::invalid_argument);
-  o = GeometricClassifierOptions();
-  o.cluster_max_radius_px = -1.0;
-  EXPECT_THROW(o.Check(), std::invalid_argument);
-  o = GeometricClassifierOptions();
-  o.unobservable_homography.threshold_px = -1.0;
-  EXPECT_THROW(o.Check(), std::invalid_argument);
 }
 
 TEST(GeometricClassifier, StoppedVehicleUsesStaticCameraLogic) {
