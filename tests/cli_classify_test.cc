@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -192,6 +193,28 @@ TEST_F(CliClassifyTest, OfflineGivesEachTrackOneLabel) {
   EXPECT_GT(changed, 0);  // the causal labels do flicker on real footage
 }
 
+// The geometric tests are in units of the front end's flow noise (--flow-noise-px,
+// --flow-noise-rel): told that the tracks are about three times noisier, the classifier calls
+// far fewer of them moving. (The count, not each label: the object extent and the support rule
+// make single labels depend on their neighbours'.)
+TEST_F(CliClassifyTest, FlowNoiseIsTheFrontEndsAndScalesTheEvidence) {
+  std::vector<VectorRow> vectors;
+  std::vector<std::vector<std::string>> plain, noisy;
+  const std::string hood = "--ignore-mask " + kSample + "/hood_mask.png";
+  RunAndClassify(hood, "", &vectors, &plain);
+  RunAndClassify(hood, "--flow-noise-px 1.0 --flow-noise-rel 0.08", &vectors, &noisy);
+  ASSERT_EQ(plain.size(), noisy.size());
+  int moving_plain = 0, moving_noisy = 0;
+  for (size_t i = 0; i < plain.size(); ++i) {
+    moving_plain += plain[i][2] == "moving";
+    moving_noisy += noisy[i][2] == "moving";
+  }
+  std::printf("[ noise    ] moving labels: default %d, --flow-noise-px 1.0 %d\n", moving_plain,
+              moving_noisy);
+  EXPECT_GT(moving_plain, 20);
+  EXPECT_LT(moving_noisy, 0.6 * moving_plain);  // measured: 1384 -> 549
+}
+
 void WriteFile(const fs::path& path, const std::string& text) { std::ofstream(path) << text; }
 
 TEST_F(CliClassifyTest, BadRowIsOneLineWithLineNumberAndExitOne) {
@@ -217,6 +240,13 @@ TEST_F(CliClassifyTest, UsageErrorsExitTwo) {
   EXPECT_EQ(mismatch.exit_code, 2);
   EXPECT_NE(mismatch.stderr_text.find("contradicts"), std::string::npos) << mismatch.stderr_text;
   EXPECT_EQ(RunCli(base + " --camera-height -1").exit_code, 2);
+  for (const char* bad : {" --flow-noise-px 0", " --flow-noise-px nan", " --flow-noise-rel -0.1",
+                          " --mode paper --flow-noise-px 0.5"}) {
+    const CommandResult r = RunCli(base + bad);
+    EXPECT_EQ(r.exit_code, 2) << bad;
+    EXPECT_NE(r.stderr_text.find("--flow-noise"), std::string::npos)
+        << bad << ": " << r.stderr_text;
+  }
   EXPECT_EQ(RunCli(base + " --image-size 1280x720").exit_code, 0);
   EXPECT_TRUE(fs::exists(dir_ / "out.csv"));
   EXPECT_EQ(RunCli("classify --help").exit_code, 0);

@@ -1,5 +1,6 @@
 // `foeground classify`: labels someone else's tracked points (a SLAM / VO front end's tracks)
 // with the same classifier `run` uses after its own tracker (README "classify").
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -24,6 +25,8 @@ struct ClassifyArgs {
   std::string out;
   bool offline = false;
   std::string image_size;
+  std::optional<double> flow_noise_px;
+  std::optional<double> flow_noise_rel;
 };
 
 // "1280x720" -> size; anything else is a usage error.
@@ -42,6 +45,23 @@ void Classify(const ClassifyArgs& args) {
   TrackClassifierOptions options;
   options.mode = ParseDetectionMode(args.mode);
   options.offline = args.offline;
+  // The front end's own noise: the geometric tests are in units of it (the defaults are
+  // foeground's LK tracker's).
+  if ((args.flow_noise_px || args.flow_noise_rel) && options.mode != DetectionMode::kGeometric) {
+    throw UsageError("--flow-noise-px / --flow-noise-rel: geometric mode only");
+  }
+  if (args.flow_noise_px) {
+    if (!(*args.flow_noise_px > 0.0 && std::isfinite(*args.flow_noise_px))) {
+      throw UsageError("--flow-noise-px: must be a finite value > 0");
+    }
+    options.geometric.flow_noise_px = *args.flow_noise_px;
+  }
+  if (args.flow_noise_rel) {
+    if (!(*args.flow_noise_rel >= 0.0 && std::isfinite(*args.flow_noise_rel))) {
+      throw UsageError("--flow-noise-rel: must be a finite value >= 0");
+    }
+    options.geometric.flow_noise_rel = *args.flow_noise_rel;
+  }
   std::optional<cv::Size> given_size;
   if (!args.image_size.empty()) given_size = ParseImageSize(args.image_size);
 
@@ -116,6 +136,12 @@ void RegisterClassify(CLI::App& app) {
                   "Image size WxH; only needed when the calibration has none (must match it)");
   cmd->add_flag("--offline", args->offline,
                 "Use whole tracks: every point of a track gets the track's mean p_moving");
+  cmd->add_option("--flow-noise-px", args->flow_noise_px,
+                  "Geometric mode: standard deviation of one vector's flow (both end points) "
+                  "from your tracker, pixels (default 0.35: foeground's LK tracker)");
+  cmd->add_option("--flow-noise-rel", args->flow_noise_rel,
+                  "Geometric mode: ... plus this fraction of the flow's length, in quadrature "
+                  "(default 0.04)");
   cmd->add_option("--out", args->out, "Output CSV: frame,track_id,label,p_moving")->required();
   cmd->callback([args]() { Classify(*args); });
 }

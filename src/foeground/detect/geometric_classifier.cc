@@ -82,8 +82,12 @@ void GeometricClassifierOptions::Check() const {
   ego.Check();
   evidence.Check();
   unobservable_homography.Check();
-  if (!(flow_noise_px > 0.0)) fail("flow_noise_px", "must be > 0");
-  if (!(flow_noise_rel >= 0.0)) fail("flow_noise_rel", "must be >= 0");
+  if (!(flow_noise_px > 0.0 && std::isfinite(flow_noise_px))) {
+    fail("flow_noise_px", "must be a finite value > 0");
+  }
+  if (!(flow_noise_rel >= 0.0 && std::isfinite(flow_noise_rel))) {
+    fail("flow_noise_rel", "must be a finite value >= 0");
+  }
   if (!(object_depth_max_height_m > 0.0)) fail("object_depth_max_height_m", "must be > 0");
   if (!(join_gate >= 0.0)) fail("join_gate", "must be >= 0");
   if (!(join_max_height_m > 0.0)) fail("join_max_height_m", "must be > 0");
