@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "foeground/eval/metrics.h"
 #include "foeground/synth/render.h"
 #include "foeground/synth/synth.h"
 
@@ -136,21 +137,14 @@ SyntheticTracks MakeSyntheticTracks(const std::string& scenario, int num_frames,
   return out;
 }
 
-struct Score {
-  int tp = 0, fp = 0, fn = 0, tn = 0;
-  Score& operator+=(const Score& o) {
-    tp += o.tp;
-    fp += o.fp;
-    fn += o.fn;
-    tn += o.tn;
-    return *this;
-  }
-  double Precision() const { return tp + fp ? static_cast<double>(tp) / (tp + fp) : 0.0; }
-  double Recall() const { return tp + fn ? static_cast<double>(tp) / (tp + fn) : 0.0; }
-  double F() const {
-    const double p = Precision(), r = Recall();
-    return p + r > 0 ? 2 * p * r / (p + r) : 0.0;
-  }
+// Moving-vector confusion counts, with the CDnet metrics of eval/ (NaN where a denominator is
+// 0, which fails every comparison below: a scenario must have movers and detections).
+struct Score : eval::ConfusionCounts {
+  double Precision() const { return eval::ComputeCdnetMetrics(*this).precision; }
+  double Recall() const { return eval::ComputeCdnetMetrics(*this).recall; }
+  double F() const { return eval::ComputeCdnetMetrics(*this).f_measure; }
+  int Moving() const { return static_cast<int>(tp + fn); }
+  int Static() const { return static_cast<int>(fp + tn); }
 };
 
 // Moving-vector F-measure: truth = the track is on a moving object; predicted = label moving.
@@ -343,7 +337,7 @@ TEST_P(TrackClassifierScenario, MovingVectorFMeasure) {
     const Score o = ScoreResults(Classify(data, DetectionMode::kGeometric, true), data);
     std::printf(
         "[ seed %d   ] %-13s moving=%5d | geometric P=%.3f R=%.3f F=%.3f | offline F=%.3f\n",
-        static_cast<int>(seed), e.scenario, g.tp + g.fn, g.Precision(), g.Recall(), g.F(), o.F());
+        static_cast<int>(seed), e.scenario, g.Moving(), g.Precision(), g.Recall(), g.F(), o.F());
     geometric += g;
     paper += p;
     offline += o;
@@ -351,9 +345,9 @@ TEST_P(TrackClassifierScenario, MovingVectorFMeasure) {
   std::printf(
       "[ scenario ] %-13s moving=%5d static=%6d | geometric P=%.3f R=%.3f F=%.3f | "
       "offline F=%.3f | paper P=%.3f R=%.3f F=%.3f\n",
-      e.scenario, geometric.tp + geometric.fn, geometric.fp + geometric.tn, geometric.Precision(),
-      geometric.Recall(), geometric.F(), offline.F(), paper.Precision(), paper.Recall(), paper.F());
-  ASSERT_GT(geometric.tp + geometric.fn, 500) << "too few moving vectors to measure";
+      e.scenario, geometric.Moving(), geometric.Static(), geometric.Precision(), geometric.Recall(),
+      geometric.F(), offline.F(), paper.Precision(), paper.Recall(), paper.F());
+  ASSERT_GT(geometric.Moving(), 500) << "too few moving vectors to measure";
   EXPECT_GE(geometric.F(), e.min_f_geometric);
   EXPECT_GE(paper.F(), e.min_f_paper);
   // Geometric mode's errors are mostly misses, not false alarms. The false ones (measured at
