@@ -241,6 +241,8 @@ void BindOptions(py::module_& m) {
       .def_readwrite("scale_gate_sigma", &G::scale_gate_sigma)
       .def_readwrite("min_support_tracks", &G::min_support_tracks)
       .def_readwrite("support_exempts_saturated", &G::support_exempts_saturated)
+      .def_readwrite("still_min_frames", &G::still_min_frames)
+      .def_readwrite("still_max_displacement_px", &G::still_max_displacement_px)
       .def_readwrite("support_radius_px", &G::support_radius_px)
       .def_readwrite("neutral_z", &G::neutral_z)
       .def_readwrite("known_speed_kmh", &G::known_speed_kmh)

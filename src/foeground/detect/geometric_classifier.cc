@@ -123,6 +123,8 @@ void GeometricClassifierOptions::Check() const {
   if (!(object_metric_max_distance_m > 0.0)) fail("object_metric_max_distance_m", "must be > 0");
   if (!(aperture_max_inflation >= 1.0)) fail("aperture_max_inflation", "must be >= 1");
   if (min_support_tracks < 0) fail("min_support_tracks", "must be >= 0");
+  if (still_min_frames < 0) fail("still_min_frames", "must be >= 0");
+  if (!(still_max_displacement_px > 0.0)) fail("still_max_displacement_px", "must be > 0");
   if (!(support_radius_px > 0.0)) fail("support_radius_px", "must be > 0");
   if (dense_min_tracks < 1) fail("dense_min_tracks", "must be >= 1");
   if (!(dense_grow_flow_tolerance_px >= 0.0)) fail("dense_grow_flow_tolerance_px", "must be >= 0");
@@ -226,6 +228,7 @@ struct GeometricClassifier::Impl {
   void Reset() {
     evidence.Clear();
     accumulators.clear();
+    origins.clear();
     scale_init = false;
     q = q_var = 0.0;
     scale_updates = scale_rejections = 0;
@@ -309,6 +312,33 @@ struct GeometricClassifier::Impl {
     int last_join_frame = -1;
   };
   std::unordered_map<std::int64_t, Accumulator> accumulators;
+
+  // Where each track started and when it was last seen (still_min_frames).
+  struct Origin {
+    Eigen::Vector2d p;
+    int first_frame = 0, last_frame = 0;
+  };
+  std::unordered_map<std::int64_t, Origin> origins;
+
+  // Per vector: whether its track has stayed within still_max_displacement_px of its start
+  // for still_min_frames frames or more. A gap (a track missing for a frame) starts it afresh.
+  std::vector<char> StaysPut(const std::vector<FlowVector>& vectors, int frame) {
+    std::vector<char> still(vectors.size(), 0);
+    if (options.still_min_frames <= 0) return still;
+    for (size_t i = 0; i < vectors.size(); ++i) {
+      const FlowVector& v = vectors[i];
+      auto [it, fresh] = origins.try_emplace(v.track_id, Origin{v.p0, frame - 1, frame});
+      Origin& o = it->second;
+      if (!fresh && o.last_frame != frame - 1) o = Origin{v.p0, frame - 1, frame};
+      o.last_frame = frame;
+      still[i] = frame - o.first_frame >= options.still_min_frames &&
+                 (v.p1 - o.p).norm() < options.still_max_displacement_px;
+    }
+    for (auto it = origins.begin(); it != origins.end();) {
+      it = it->second.last_frame < frame ? origins.erase(it) : std::next(it);
+    }
+    return still;
+  }
   static constexpr double kAccumulatorDecay = 0.85;
 
   double Accumulate(std::int64_t id, int frame, const Evidence& ev) {
@@ -769,6 +799,7 @@ struct GeometricClassifier::Impl {
       plane = GroundPlane::FromFoe(camera, foe, 1.0, ego.reversing);
       if (plane) last_plane = plane;
       // First pass without the ground bound: direction evidence, and the road vectors.
+      const std::vector<char> still = StaysPut(vectors, frame_index);
       std::vector<double> q_samples;
       const double h_nominal = height.value_or(Height().value_or(kNominalHeightM));
       const Eigen::Vector3d lateral_axis =
@@ -783,6 +814,7 @@ struct GeometricClassifier::Impl {
           continue;
         }
         if (!plane || ev.z > 2.0) continue;
+        if (still[i]) continue;  // fixed to the camera (still_min_frames)
         if (plane->BelowHorizonPx(camera, p0[i]) <= options.ground_min_below_horizon_px) continue;
         const std::optional<Eigen::Vector3d> X = plane->Intersect(camera, p0[i]);
         if (!X) continue;

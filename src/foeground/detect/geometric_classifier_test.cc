@@ -390,6 +390,33 @@ TEST(GeometricClassifier, CameraFixedPointsAreOutliersNotMovers) {
   }
 }
 
+// A hood in view: 1500 points fixed to the camera, 0.6..0.9 m below it and 2.5..3.5 m ahead (in
+// the image they lie where the road 4..9 m ahead is, inside the road region that gives the
+// scale), twice the road's 700. Their zero flow is the median of the road region's samples,
+// and without still_min_frames the speed reads near zero; a track that has stayed put for
+// still_min_frames frames no longer counts as road, and from then on the speed is the road's.
+TEST(GeometricClassifier, TracksFixedToTheCameraDoNotSetTheSpeed) {
+  World w;
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int i = 0; i < 1500; ++i) {
+    w.points.push_back({{-2.0 + 4.0 * u(rng), 0.6 + 0.3 * u(rng), 2.5 + u(rng)}, World::kAttached});
+  }
+  for (const bool rule : {true, false}) {
+    GeometricClassifierOptions o = SparseOnly();
+    if (!rule) o.still_min_frames = 0;
+    std::vector<World::Kind> kinds;
+    const FrameResult r = Simulate(w, o, 17, 10, &kinds);
+    ASSERT_TRUE(r.speed_kmh.has_value()) << r.note;
+    std::printf("[ rule %d   ] speed %.2f km/h (true %.0f)\n", rule, *r.speed_kmh, w.speed_kmh);
+    if (rule) {
+      EXPECT_NEAR(*r.speed_kmh, w.speed_kmh, 0.03 * w.speed_kmh);
+    } else {
+      EXPECT_LT(*r.speed_kmh, 0.5 * w.speed_kmh);
+    }
+  }
+}
+
 // The top of the lead car (95 % of our speed, 15 m ahead) is at and above the horizon: no test
 // bounds a static point's depth there and its flow (~0.15 px/frame of expansion) is what far
 // background could have. Its lower body is moving by the ground bound; the top fits the
@@ -688,6 +715,8 @@ TEST(GeometricClassifier, RejectsBadMaskOptions) {
       {"cluster_radius_flow_fraction", [](O* o) { o->cluster_radius_flow_fraction = -1.0; }},
       {"cluster_max_radius_px", [](O* o) { o->cluster_max_radius_px = -1.0; }},
       {"support_radius_px", [](O* o) { o->support_radius_px = 0.0; }},
+      {"still_min_frames", [](O* o) { o->still_min_frames = -1; }},
+      {"still_max_displacement_px", [](O* o) { o->still_max_displacement_px = 0.0; }},
       {"threshold_px", [](O* o) { o->unobservable_homography.threshold_px = -1.0; }},
   };
   for (const auto& c : cases) {
