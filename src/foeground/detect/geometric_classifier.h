@@ -139,7 +139,7 @@ struct GeometricClassifierOptions {
   // 1 km/h in frames 0-5 (the hood's tracks too young to tell), 112-135 km/h from frame 6 on,
   // and 7845 moving. The 9 synthetic scenes, KITTI and the clip with its mask: masks and
   // objects unchanged, speed errors within 0.01 percentage points (frame 17 of the shipped
-  // clip: 127.05 -> 127.36 km/h, the hood mask's edge).
+  // clip: 127.05 -> 127.36 km/h).
   int still_min_frames = 5;
   double still_max_displacement_px = 2.0;
   // Scale filter: process noise (relative change of speed per frame, 1 sigma) and a
