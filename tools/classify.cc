@@ -1,10 +1,10 @@
 // `foeground classify`: labels someone else's tracked points (a SLAM / VO front end's tracks)
 // with the same classifier `run` uses after its own tracker (README "classify").
-#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "foeground/detect/track_classifier.h"
@@ -50,17 +50,12 @@ void Classify(const ClassifyArgs& args) {
   if ((args.flow_noise_px || args.flow_noise_rel) && options.mode != DetectionMode::kGeometric) {
     throw UsageError("--flow-noise-px / --flow-noise-rel: geometric mode only");
   }
-  if (args.flow_noise_px) {
-    if (!(*args.flow_noise_px > 0.0 && std::isfinite(*args.flow_noise_px))) {
-      throw UsageError("--flow-noise-px: must be a finite value > 0");
-    }
-    options.geometric.flow_noise_px = *args.flow_noise_px;
-  }
-  if (args.flow_noise_rel) {
-    if (!(*args.flow_noise_rel >= 0.0 && std::isfinite(*args.flow_noise_rel))) {
-      throw UsageError("--flow-noise-rel: must be a finite value >= 0");
-    }
-    options.geometric.flow_noise_rel = *args.flow_noise_rel;
+  if (args.flow_noise_px) options.geometric.flow_noise_px = *args.flow_noise_px;
+  if (args.flow_noise_rel) options.geometric.flow_noise_rel = *args.flow_noise_rel;
+  try {
+    options.Check();  // the ranges live there (flow_noise_px > 0, flow_noise_rel >= 0, finite)
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--flow-noise-px / --flow-noise-rel: ") + e.what());
   }
   std::optional<cv::Size> given_size;
   if (!args.image_size.empty()) given_size = ParseImageSize(args.image_size);
