@@ -21,6 +21,7 @@ struct BenchArgs {
   bool no_dense = false;
   bool sweep = false;
   bool no_pipeline = false;
+  bool no_lookahead = false;
   std::string resize;
   std::string json;
 };
@@ -50,6 +51,7 @@ void Bench(BenchArgs& args) {
   }
   o.pipeline.geometric.dense = !args.no_dense;
   o.pipeline_decode = !args.no_pipeline;
+  o.lookahead = !args.no_lookahead;
   if (!args.resize.empty()) {
     if (args.sweep) throw UsageError("--resize and --sweep exclude each other");
     o.resize = ParseSize(args.resize);
@@ -115,6 +117,9 @@ void RegisterBench(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--no-pipeline", args->no_pipeline,
                 "Decode on the processing thread (default: decoding on a thread of its own)");
+  cmd->add_flag("--no-lookahead", args->no_lookahead,
+                "Track each frame only when it is processed (default: the next frame's tracking "
+                "overlaps this frame's classification)");
   cmd->add_flag("--sweep", args->sweep,
                 "Time vs max features (250..4000) and vs resolution (640x360..1920x1080)");
   cmd->add_option("--json", args->json, "Also write the figures as JSON (docs/bench.md)");

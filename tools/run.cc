@@ -165,8 +165,10 @@ void Run(const RunArgs& args) {
   wopt.video_fps = fps.value_or(25.0);
   wopt.mode = DetectionModeName(options.mode);
   // Pipelined (the default): decoding, processing and writing overlap on three threads, the
-  // processing (this thread) in between two bounded queues. The outputs are the same bytes
-  // either way: every stage sees the same frames in the same order.
+  // processing (this thread) in between two bounded queues, and within the processing the next
+  // frame's tracking overlaps this frame's classification (a helper thread, Pipeline::Process
+  // with `next`). The outputs are the same bytes either way: every stage sees the same frames
+  // in the same order.
   if (!args.no_pipeline) {
     wopt.queue_frames = kPipelineQueueFrames;
     source = std::make_unique<PrefetchingFrameSource>(std::move(source), kPipelineQueueFrames);
@@ -178,21 +180,27 @@ void Run(const RunArgs& args) {
   int processed = 0;
   std::string stopped;
   bool interrupted = false;
-  do {
+  int index = source->next_index() - 1;  // the index of `frame`
+  while (true) {
     if (g_interrupted.load()) {
       interrupted = true;
       break;
     }
-    const int index = source->next_index() - 1;
     if (frame.size() != size) {
       stopped = source->FrameName(index) + ": frame " + std::to_string(index) + " is " +
                 std::to_string(frame.cols) + "x" + std::to_string(frame.rows) + ", expected " +
                 std::to_string(size.width) + "x" + std::to_string(size.height);
       break;
     }
+    // The next frame is read before this one is processed: pipelined, the pipeline starts
+    // tracking it while this one is classified (Pipeline::Process with `next`; the same results).
+    const bool last = args.max_frames > 0 && processed + 1 >= args.max_frames;
+    cv::Mat next;
+    const bool more = !last && source->Read(&next);
+    const int next_index = source->next_index() - 1;
     FrameResult result;
     try {
-      result = pipeline.Process(frame);
+      result = pipeline.Process(frame, nullptr, more && !args.no_pipeline ? next : cv::Mat());
     } catch (const std::exception& e) {
       // The library refusing a frame is a property of this input, not of the command line (so
       // exit 1, not 2 for its std::invalid_argument); the frames before it are still valid.
@@ -203,8 +211,10 @@ void Run(const RunArgs& args) {
     writer.Write(frame, std::move(result));
     ++processed;
     progress.Update(processed);
-    if (args.max_frames > 0 && processed >= args.max_frames) break;
-  } while (source->Read(&frame));
+    if (!more) break;
+    frame = next;
+    index = next_index;
+  }
   if (stopped.empty() && !interrupted) stopped = source->error();
   progress.Done();
   writer.Finish();

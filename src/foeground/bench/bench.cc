@@ -217,7 +217,6 @@ BenchResult RunBench(const BenchOptions& options) {
   result.peak_rss_is_per_run = ResetPeakRss();
 
   Samples samples;
-  cv::Mat resized;
   double vectors = 0.0;
   // Pipelined (default): the decoding runs on a thread of its own, a bounded queue ahead, as in
   // `foeground run`; its time per frame is measured there, and "wait" is how long the
@@ -230,44 +229,70 @@ BenchResult RunBench(const BenchOptions& options) {
     frames = std::move(p);
   }
   result.pipelined = options.pipeline_decode;
-  const Stopwatch wall;
-  const double cpu_start = CpuSeconds();
-  while (result.frames < options.frames) {
+  result.lookahead = options.lookahead;
+  // One decoded (and resized) frame with what reading it cost.
+  struct Input {
+    cv::Mat image;     // what the pipeline gets
+    cv::Mat decoded;   // as read
+    bool starts_pass;  // the first frame of a pass over the input
+    double decode_ms, wait_ms, resize_ms;
+  };
+  const auto read = [&](Input* in) {
     Stopwatch watch;
-    frames->Read(&frame);  // LoopingSource never ends: it throws instead
+    in->decoded = cv::Mat();  // a buffer of its own: the last one may still be in use
+    frames->Read(&in->decoded);  // LoopingSource never ends: it throws instead
     const double read_ms = watch.LapMs();
-    const double decode_ms = prefetch ? prefetch->last_decode_ms() : read_ms;
-    const double wait_ms = prefetch ? read_ms : 0.0;
-    if (frame.size() != result.native_size) {
+    in->decode_ms = prefetch ? prefetch->last_decode_ms() : read_ms;
+    in->wait_ms = prefetch ? read_ms : 0.0;
+    if (in->decoded.size() != result.native_size) {
       throw std::runtime_error(
           options.input + ": frame " + std::to_string(frames->next_index() - 1) + " is " +
-          SizeText(frame.size()) + ", expected " + SizeText(result.native_size));
+          SizeText(in->decoded.size()) + ", expected " + SizeText(result.native_size));
     }
+    in->starts_pass = frames->next_index() == 1;
+    in->resize_ms = 0.0;
+    in->image = in->decoded;
+    if (resize) {
+      const bool shrink = result.size.area() < result.native_size.area();
+      cv::resize(in->decoded, in->image, result.size, 0, 0,
+                 shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
+      in->resize_ms = watch.LapMs();
+    }
+  };
+  const Stopwatch wall;
+  const double cpu_start = CpuSeconds();
+  Input current, next;
+  read(&current);
+  while (result.frames < options.frames) {
+    // Lookahead: the next frame is read before this one is processed, so that the pipeline can
+    // start tracking it while this one is classified (Pipeline::Process with `next`). Not across
+    // a pass boundary: the pipeline is reset there.
+    const bool more = result.frames + 1 < options.frames;
+    if (more) read(&next);
     // The jump from the last frame back to the first is not motion.
-    if (frames->next_index() == 1) {
+    if (current.starts_pass) {
       ++result.passes;
       if (result.frames > 0) pipeline.Reset();
     }
-    double resize_ms = 0.0;
-    const cv::Mat* input = &frame;
-    if (resize) {
-      const bool shrink = result.size.area() < result.native_size.area();
-      cv::resize(frame, resized, result.size, 0, 0, shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
-      input = &resized;
-      resize_ms = watch.LapMs();
-    }
+    const cv::Mat ahead =
+        options.lookahead && more && !next.starts_pass ? next.image : cv::Mat();
     PipelineTimings t;
-    const FrameResult r = pipeline.Process(*input, &t);
-    const double frame_ms = decode_ms + resize_ms + watch.LapMs();
+    Stopwatch watch;
+    const FrameResult r = pipeline.Process(current.image, &t, ahead);
+    // The work of this frame: its own decode and resize (done one iteration earlier when read
+    // ahead) and its processing; the next frame's read is the next frame's.
+    const double frame_ms = current.decode_ms + current.resize_ms + watch.LapMs();
     ++result.frames;
+    const Input done = current;
+    if (more) std::swap(current, next);
     // Frames without a previous frame skip classification: their stage times would only dilute
     // the per-stage figures. They still count in the end-to-end rate.
     if (!t.classified) continue;
     ++result.classified_frames;
     vectors += static_cast<double>(r.vectors.size());
-    samples.decode.push_back(decode_ms);
-    samples.wait.push_back(wait_ms);
-    samples.resize.push_back(resize_ms);
+    samples.decode.push_back(done.decode_ms);
+    samples.wait.push_back(done.wait_ms);
+    samples.resize.push_back(done.resize_ms);
     samples.gray.push_back(t.gray_ms);
     samples.tracking.push_back(t.tracking_ms);
     samples.detection.push_back(t.detection_ms);
@@ -355,7 +380,8 @@ std::string FormatBenchResult(const BenchResult& r) {
   out << ", max_features " << r.max_features << ", " << r.frames << " frames (" << r.passes
       << (r.passes == 1 ? " pass" : " passes") << ", " << r.classified_frames
       << " with flow), OpenCV threads " << r.opencv_threads
-      << (r.pipelined ? ", decoding on its own thread" : ", not pipelined") << "\n";
+      << (r.pipelined ? ", decoding on its own thread" : ", not pipelined")
+      << (r.lookahead ? ", lookahead tracking" : "") << "\n";
   out << Pad("stage", 16) << PadLeft("mean ms", 10) << PadLeft("p95 ms", 10) << "\n";
   for (const StageStats& s : r.stages) {
     out << Pad(s.name, 16) << PadLeft(Format("%.3f", s.mean_ms), 10)
@@ -427,6 +453,7 @@ nlohmann::json BenchResultToJson(const BenchResult& r) {
           {"passes", r.passes},
           {"opencv_threads", r.opencv_threads},
           {"pipelined", r.pipelined},
+          {"lookahead", r.lookahead},
           {"stages", stages},
           {"wall_s", r.wall_s},
           {"frames_per_s", r.frames_per_s},

@@ -1,6 +1,7 @@
 #include "foeground/detect/pipeline.h"
 
 #include <algorithm>
+#include <cstring>
 #include <stdexcept>
 #include <vector>
 
@@ -88,13 +89,56 @@ Pipeline::Pipeline(const Camera& camera, std::optional<double> camera_height_m,
   }
 }
 
+Pipeline::~Pipeline() { WaitForLookahead(); }
+
+bool Pipeline::WaitForLookahead() {
+  if (!ahead_.valid()) return false;
+  try {
+    ahead_.get();
+    return true;
+  } catch (const std::exception&) {
+    // The helper's frame could not be tracked: the call that gets it redoes the work on its
+    // own thread and reports the error there.
+    return false;
+  }
+}
+
 void Pipeline::Reset() {
+  WaitForLookahead();
+  have_ahead_ = false;
+  // The attention regions are in the forgotten frame's pixels; the corner-ratio floor stays
+  // (as the tracker's options do across its Reset).
+  next_priority_.clear();
   tracker_.Reset();
   if (geometric_) geometric_->Reset();
   have_previous_ = false;
 }
 
-FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings) {
+namespace {
+
+void ToGray(const cv::Mat& frame, cv::Mat* gray) {
+  if (frame.channels() == 3) {
+    cv::cvtColor(frame, *gray, cv::COLOR_BGR2GRAY);
+  } else if (frame.channels() == 4) {
+    cv::cvtColor(frame, *gray, cv::COLOR_BGRA2GRAY);
+  } else {
+    frame.copyTo(*gray);
+  }
+}
+
+bool SamePixels(const cv::Mat& a, const cv::Mat& b) {
+  if (a.size() != b.size() || a.type() != b.type()) return false;
+  const size_t row_bytes = a.cols * a.elemSize();
+  for (int y = 0; y < a.rows; ++y) {
+    if (std::memcmp(a.ptr(y), b.ptr(y), row_bytes) != 0) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings,
+                              const cv::Mat& next) {
   const Stopwatch total;
   Stopwatch watch;
   if (frame.empty() || frame.depth() != CV_8U) {
@@ -108,15 +152,37 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings) {
   }
   // The previous frame's gray image is kept for dense flow; swap buffers instead of copying.
   std::swap(gray_, prev_gray_);
-  if (frame.channels() == 3) {
-    cv::cvtColor(frame, gray_, cv::COLOR_BGR2GRAY);
-  } else if (frame.channels() == 4) {
-    cv::cvtColor(frame, gray_, cv::COLOR_BGRA2GRAY);
+  bool begun = false;
+  if (have_ahead_) {
+    have_ahead_ = false;
+    const bool ok = WaitForLookahead();
+    ToGray(frame, &check_gray_);
+    begun = ok && SamePixels(check_gray_, ahead_gray_);
+    if (!begun) tracker_.DiscardTrack();
+    // This frame's gray image: the helper's (identical) or this call's conversion.
+    std::swap(gray_, begun ? ahead_gray_ : check_gray_);
   } else {
-    frame.copyTo(gray_);
+    ToGray(frame, &gray_);
   }
   const double gray_ms = watch.LapMs();
-  const std::vector<FlowVector>& vectors = tracker_.Track(gray_);
+  // The last frame's feedback, before the tracker finishes this frame's tracks and detects.
+  if (next_min_corner_ratio_) tracker_.set_min_corner_ratio(*next_min_corner_ratio_);
+  next_min_corner_ratio_.reset();
+  if (!next_priority_.empty()) tracker_.SetPriorityRegions(std::move(next_priority_));
+  next_priority_.clear();
+  if (!begun) tracker_.BeginTrack(gray_);
+  const std::vector<FlowVector>& vectors = tracker_.FinishTrack();
+  const FeatureTrackerTimings tracker = tracker_.last_timings();
+  // The helper reads the tracker's live tracks and pyramid and writes only its own buffers
+  // (BeginTrack); this thread does not touch the tracker again until it is done.
+  // `vectors` is the tracker's, which BeginTrack does not write.
+  if (!next.empty() && next.depth() == CV_8U && next.size() == size_) {
+    have_ahead_ = true;
+    ahead_ = std::async(std::launch::async, [this, next] {
+      ToGray(next, &ahead_gray_);
+      tracker_.BeginTrack(ahead_gray_);
+    });
+  }
   FrameResult result;
   // The classifiers time themselves into their reports (filled either way, so asking costs
   // nothing extra).
@@ -134,12 +200,11 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings) {
     classifier = report.timings;
     // Feedback to the tracker from the labels only (the track groups), so that dense masks on
     // or off give the same tracks and labels.
-    if (options_.attention) tracker_.SetPriorityRegions(AttentionRegions(report.track_groups));
-    tracker_.set_min_corner_ratio(result.stationary ? options_.tracker.min_corner_ratio
-                                                    : options_.moving_min_corner_ratio);
+    if (options_.attention) next_priority_ = AttentionRegions(report.track_groups);
+    next_min_corner_ratio_ = result.stationary ? options_.tracker.min_corner_ratio
+                                               : options_.moving_min_corner_ratio;
   }
   if (timings) {
-    const FeatureTrackerTimings& tracker = tracker_.last_timings();
     timings->gray_ms = gray_ms;
     timings->tracking_ms = tracker.pyramid_ms + tracker.lk_ms;
     timings->detection_ms = tracker.detect_ms;

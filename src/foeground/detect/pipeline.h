@@ -1,5 +1,6 @@
 #pragma once
 
+#include <future>
 #include <memory>
 #include <optional>
 #include <string>
@@ -55,12 +56,28 @@ class Pipeline {
   Pipeline(const Camera& camera, std::optional<double> camera_height_m, std::optional<double> fps,
            cv::Size image_size, const PipelineOptions& options, cv::Mat ignore_mask = cv::Mat());
 
+  ~Pipeline();
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+
   // Processes the next frame (8-bit BGR or grayscale of image_size). The first frame, and a
   // frame after Reset(), has no flow: no FOE, empty mask. When `timings` is given it receives
   // where the call spent its time; the result is the same either way.
-  FrameResult Process(const cv::Mat& frame, PipelineTimings* timings = nullptr);
+  //
+  // Lookahead: `next`, when given, is the frame the next call will process (e.g. the decoder's
+  // next frame). Its tracking (pyramid and forward-backward LK, FeatureTracker::BeginTrack)
+  // then starts on a helper thread as soon as this frame's features are detected, and runs
+  // while this frame is classified, whose single-threaded parts (ego-motion, labels, masks)
+  // leave a core idle. The results are the same as without it: the next call checks that its
+  // frame is the one given (same gray pixels) and otherwise drops the work. `next` must stay
+  // unchanged until the next call (or Reset()) returns. A `next` that cannot be processed (empty,
+  // another size or depth) is ignored; the next call reports it.
+  FrameResult Process(const cv::Mat& frame, PipelineTimings* timings, const cv::Mat& next);
+  FrameResult Process(const cv::Mat& frame, PipelineTimings* timings = nullptr) {
+    return Process(frame, timings, cv::Mat());
+  }
 
-  // Forgets the previous frame (e.g. after a gap in the input).
+  // Forgets the previous frame (e.g. after a gap in the input), and a lookahead's work.
   void Reset();
 
   int next_frame_index() const { return frame_index_; }
@@ -69,6 +86,8 @@ class Pipeline {
   // The last frame's moving-track groups as the tracker's priority regions
   // (PipelineOptions.attention).
   std::vector<PriorityRegion> AttentionRegions(const std::vector<TrackGroup>& groups) const;
+  // Waits for the lookahead's helper, if one runs; returns whether it finished without error.
+  bool WaitForLookahead();
 
   PipelineOptions options_;
   cv::Size size_;
@@ -76,8 +95,19 @@ class Pipeline {
   std::unique_ptr<PaperClassifier> paper_;
   std::unique_ptr<GeometricClassifier> geometric_;
   cv::Mat gray_, prev_gray_;
+  // Lookahead: the next frame's gray image (converted on the helper thread) and this call's
+  // conversion of its frame, to compare.
+  cv::Mat ahead_gray_, check_gray_;
+  bool have_ahead_ = false;
+  // The classifier's feedback to the tracker, applied before the next frame's tracks are
+  // finished (never while the helper runs): attention regions and the corner-ratio floor.
+  std::vector<PriorityRegion> next_priority_;
+  std::optional<double> next_min_corner_ratio_;
   int frame_index_ = 0;
   bool have_previous_ = false;
+  // The helper's work (FeatureTracker::BeginTrack of the next frame). Declared last: destroyed
+  // first, so the destructor's wait happens while everything it uses still exists.
+  std::future<void> ahead_;
 };
 
 }  // namespace foeground

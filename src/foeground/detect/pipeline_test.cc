@@ -1,5 +1,8 @@
 #include "foeground/detect/pipeline.h"
 
+#include <string>
+#include <vector>
+
 #include <gtest/gtest.h>
 
 #include "foeground/synth/synth.h"
@@ -84,6 +87,68 @@ TEST(Pipeline, RelativeGrowthToleranceFillsAnOncomingCarsPanels) {
   fixed.geometric.dense_grow_flow_tolerance_rel = 0.0;
   const Coverage with = RunPipeline(seq, relative), without = RunPipeline(seq, fixed);
   EXPECT_GT(with.F(), without.F() + 0.006) << with.F() << " vs " << without.F();
+}
+
+// Everything a FrameResult says, compared exactly; "" when equal, else the first difference.
+std::string Difference(const FrameResult& a, const FrameResult& b) {
+  if (a.frame_index != b.frame_index) return "frame_index";
+  if (a.foe.has_value() != b.foe.has_value() || (a.foe && *a.foe != *b.foe)) return "foe";
+  if (a.speed_kmh != b.speed_kmh) return "speed_kmh";
+  if (a.flow_scale != b.flow_scale) return "flow_scale";
+  if (a.stationary != b.stationary || a.contracting != b.contracting) return "motion flags";
+  if (a.note != b.note) return "note";
+  if (a.vectors.size() != b.vectors.size()) return "number of vectors";
+  for (size_t i = 0; i < a.vectors.size(); ++i) {
+    if (a.vectors[i].track_id != b.vectors[i].track_id || a.vectors[i].p0 != b.vectors[i].p0 ||
+        a.vectors[i].p1 != b.vectors[i].p1) {
+      return "vector " + std::to_string(i);
+    }
+  }
+  if (a.labels != b.labels) return "labels";
+  if (a.p_moving != b.p_moving) return "p_moving";
+  if (a.mask.size() != b.mask.size() || cv::countNonZero(a.mask != b.mask) > 0) return "mask";
+  if (a.objects.size() != b.objects.size()) return "number of objects";
+  for (size_t i = 0; i < a.objects.size(); ++i) {
+    if (a.objects[i].id != b.objects[i].id || a.objects[i].box != b.objects[i].box ||
+        a.objects[i].distance_m != b.objects[i].distance_m) {
+      return "object " + std::to_string(i);
+    }
+  }
+  return "";
+}
+
+// The lookahead (Process with the next frame) gives the results of frame-by-frame processing,
+// byte for byte, in both modes: also when the frame given as next is not the one that follows
+// (its work is dropped), when it cannot be processed (another size), and across a Reset().
+TEST(Pipeline, LookaheadGivesTheSameResults) {
+  const synth::SynthSequence seq = SmallSequence("crossing", 24);
+  std::vector<cv::Mat> frames;
+  for (int f = 0; f < seq.size(); ++f) frames.push_back(seq.Render(f).image);
+  const cv::Mat small(180, 320, CV_8UC3, cv::Scalar(90, 90, 90));
+  const cv::Size size(seq.camera().width, seq.camera().height);
+  for (DetectionMode mode : {DetectionMode::kGeometric, DetectionMode::kPaper}) {
+    PipelineOptions options;
+    options.mode = mode;
+    Pipeline plain(seq.camera(), 1.5, 20.0, size, options);
+    Pipeline ahead(seq.camera(), 1.5, 20.0, size, options);
+    int moving = 0;
+    for (int f = 0; f < seq.size(); ++f) {
+      if (f == 15) {
+        plain.Reset();
+        ahead.Reset();  // with the lookahead of frame 15 under way
+      }
+      cv::Mat next;
+      if (f + 1 < seq.size()) next = frames[f + 1];
+      if (f == 6) next = frames[f + 3];  // not what follows
+      if (f == 9) next = small;          // cannot be processed
+      if (f == 11) next = frames[f + 1].clone();  // the same pixels in another buffer
+      const FrameResult a = plain.Process(frames[f]);
+      const FrameResult b = ahead.Process(frames[f], nullptr, next);
+      EXPECT_EQ(Difference(a, b), "") << DetectionModeName(mode) << " frame " << f;
+      moving += a.Count(VectorLabel::kMoving);
+    }
+    EXPECT_GT(moving, 50) << DetectionModeName(mode);  // the comparison covers labels in use
+  }
 }
 
 TEST(Pipeline, RejectsBadAttentionOptions) {

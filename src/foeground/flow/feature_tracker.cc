@@ -129,7 +129,8 @@ FeatureTracker::FeatureTracker(const FeatureTrackerOptions& options, cv::Mat ign
 }
 
 void FeatureTracker::Reset() {
-  prev_pyramid_.clear();
+  DiscardTrack();
+  next_pyramid_.clear();
   pyramid_.clear();
   points_.clear();
   ids_.clear();
@@ -141,6 +142,11 @@ void FeatureTracker::Reset() {
 }
 
 const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
+  BeginTrack(gray);
+  return FinishTrack();
+}
+
+void FeatureTracker::BeginTrack(const cv::Mat& gray) {
   if (gray.empty() || gray.type() != CV_8UC1) {
     throw std::invalid_argument("FeatureTracker::Track needs a non-empty 8-bit grayscale frame");
   }
@@ -149,11 +155,93 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
                                 std::to_string(ignore_mask_.rows) + " but the frame is " +
                                 std::to_string(gray.cols) + "x" + std::to_string(gray.rows));
   }
-  if (gray.size() != input_size_) Reset();
-  vectors_.clear();
-  timings_ = FeatureTrackerTimings();
+  DiscardTrack();
+  begun_ = true;
+  pending_timings_ = FeatureTrackerTimings();
+  pending_gray_ = gray;
+  // Another size restarts tracking, which forgets the live tracks: left to FinishTrack, so that
+  // a begun frame that is discarded leaves the tracker as it was.
+  if (gray.size() != input_size_) {
+    pending_restart_ = true;
+    return;
+  }
   Stopwatch watch;
-  if (input_size_.empty()) {
+  BuildPendingPyramid();
+  pending_timings_.pyramid_ms = watch.LapMs();
+  if (!points_.empty() && !pyramid_.empty()) ForwardBackward();
+  pending_timings_.lk_ms = watch.LapMs();
+}
+
+void FeatureTracker::DiscardTrack() {
+  begun_ = false;
+  pending_restart_ = false;
+  pending_lk_ = false;
+  pending_gray_ = cv::Mat();
+  pending_image_ = cv::Mat();
+}
+
+void FeatureTracker::BuildPendingPyramid() {
+  if (size_ != input_size_) {
+    cv::resize(pending_gray_, small_, size_, 0, 0, cv::INTER_AREA);
+    pending_image_ = small_;
+  } else {
+    pending_image_ = pending_gray_;
+  }
+  const cv::Size window(options_.lk_window_px, options_.lk_window_px);
+  cv::buildOpticalFlowPyramid(pending_image_, next_pyramid_, window, options_.lk_levels, true);
+}
+
+void FeatureTracker::ForwardBackward() {
+  const cv::Size window(options_.lk_window_px, options_.lk_window_px);
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+                                  options_.lk_max_iterations, options_.lk_epsilon);
+  // Constant-velocity prediction as the starting point: near-road flow on a vehicle reaches
+  // tens of pixels, where LK started from zero can lock onto a wrong, repetitive-texture match
+  // that the forward-backward check cannot tell from a right one.
+  forward_.resize(points_.size());
+  for (size_t i = 0; i < points_.size(); ++i) forward_[i] = points_[i] + velocities_[i];
+  cv::calcOpticalFlowPyrLK(pyramid_, next_pyramid_, points_, forward_, status_fw_, err_fw_,
+                           window, options_.lk_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+  // Every check but forward-backward and the corner ratio depends on the forward pass alone:
+  // run the backward pass only on the tracks that pass them. LK treats every point on its own,
+  // so the backward result of a track is the same whichever others are tracked with it.
+  const float b = static_cast<float>(options_.border_px);
+  const float max_err = static_cast<float>(options_.max_patch_error);
+  candidates_.clear();
+  backward_from_.clear();
+  backward_.clear();
+  for (size_t i = 0; i < points_.size(); ++i) {
+    const cv::Point2f& q = forward_[i];
+    if (!status_fw_[i]) continue;
+    if (!(err_fw_[i] <= max_err)) continue;
+    if (!(q.x >= b && q.y >= b && q.x < size_.width - b && q.y < size_.height - b)) continue;
+    if (!track_ignore_.empty() &&
+        track_ignore_.at<unsigned char>(cvRound(q.y), cvRound(q.x)) != 0) {
+      continue;
+    }
+    candidates_.push_back(static_cast<int>(i));
+    backward_from_.push_back(q);
+    // The backward pass starts where the point was: its own estimate of where that is.
+    backward_.push_back(points_[i]);
+  }
+  if (!candidates_.empty()) {
+    // No error output: OpenCV then skips the patch-error pass, which only the forward
+    // direction needs.
+    cv::calcOpticalFlowPyrLK(next_pyramid_, pyramid_, backward_from_, backward_, status_bw_,
+                             cv::noArray(), window, options_.lk_levels, criteria,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+  }
+  pending_lk_ = true;
+}
+
+const std::vector<FlowVector>& FeatureTracker::FinishTrack() {
+  if (!begun_) throw std::logic_error("FeatureTracker::FinishTrack without BeginTrack");
+  timings_ = pending_timings_;
+  Stopwatch watch;
+  if (pending_restart_) {
+    const cv::Mat gray = pending_gray_;
+    Reset();
+    pending_gray_ = gray;
     input_size_ = gray.size();
     size_ = TrackingSize(input_size_, options_.max_tracking_pixels);
     scale_x_ = static_cast<double>(input_size_.width) / size_.width;
@@ -163,53 +251,15 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
       cv::resize(ignore_mask_ != 0, track_ignore_, size_, 0, 0, cv::INTER_AREA);
       track_ignore_ = track_ignore_ != 0;
     }
+    BuildPendingPyramid();
+    timings_.pyramid_ms = watch.LapMs();
   }
-  const cv::Mat& image = size_ == input_size_ ? gray : small_;
-  if (size_ != input_size_) cv::resize(gray, small_, size_, 0, 0, cv::INTER_AREA);
-  const cv::Size window(options_.lk_window_px, options_.lk_window_px);
-  std::swap(prev_pyramid_, pyramid_);
-  cv::buildOpticalFlowPyramid(image, pyramid_, window, options_.lk_levels, true);
-  timings_.pyramid_ms = watch.LapMs();
-
-  if (!points_.empty() && !prev_pyramid_.empty()) {
-    const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
-                                    options_.lk_max_iterations, options_.lk_epsilon);
-    // Constant-velocity prediction as the starting point: near-road flow on a vehicle reaches
-    // tens of pixels, where LK started from zero can lock onto a wrong, repetitive-texture match
-    // that the forward-backward check cannot tell from a right one.
-    forward_.resize(points_.size());
-    for (size_t i = 0; i < points_.size(); ++i) forward_[i] = points_[i] + velocities_[i];
-    cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid_, points_, forward_, status_fw_, err_fw_,
-                             window, options_.lk_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
-    // Every check but forward-backward depends on the forward pass alone: run the backward
-    // pass only on the tracks that pass them. LK treats every point on its own, so the
-    // backward result of a track is the same whichever others are tracked with it.
-    const float b = static_cast<float>(options_.border_px);
-    const float max_err = static_cast<float>(options_.max_patch_error);
-    candidates_.clear();
-    backward_from_.clear();
-    backward_.clear();
-    for (size_t i = 0; i < points_.size(); ++i) {
-      const cv::Point2f& q = forward_[i];
-      if (!status_fw_[i]) continue;
-      if (!(err_fw_[i] <= max_err)) continue;
-      if (!(q.x >= b && q.y >= b && q.x < size_.width - b && q.y < size_.height - b)) continue;
-      if (!track_ignore_.empty() &&
-          track_ignore_.at<unsigned char>(cvRound(q.y), cvRound(q.x)) != 0) {
-        continue;
-      }
-      candidates_.push_back(static_cast<int>(i));
-      backward_from_.push_back(q);
-      // The backward pass starts where the point was: its own estimate of where that is.
-      backward_.push_back(points_[i]);
-    }
-    if (!candidates_.empty()) {
-      // No error output: OpenCV then skips the patch-error pass, which only the forward
-      // direction needs.
-      cv::calcOpticalFlowPyrLK(pyramid_, prev_pyramid_, backward_from_, backward_, status_bw_,
-                               cv::noArray(), window, options_.lk_levels, criteria,
-                               cv::OPTFLOW_USE_INITIAL_FLOW);
-    }
+  vectors_.clear();
+  // The new frame's pyramid becomes the "previous" one of the next pair; the old buffers are
+  // rebuilt in place by the next BeginTrack.
+  std::swap(pyramid_, next_pyramid_);
+  if (pending_lk_) {
+    const cv::Size window(options_.lk_window_px, options_.lk_window_px);
     const float max_fb2 =
         static_cast<float>(options_.max_forward_backward_px * options_.max_forward_backward_px);
     size_t kept = 0;
@@ -243,7 +293,9 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
     ids_.resize(kept);
     velocities_.resize(kept);
   }
-  timings_.lk_ms = watch.LapMs();
+  timings_.lk_ms += watch.LapMs();
+  const cv::Mat image = pending_image_;
+  DiscardTrack();
   Detect(image);
   timings_.detect_ms = watch.LapMs();
   return vectors_;

@@ -140,6 +140,20 @@ class FeatureTracker {
   // previous one restarts tracking.
   const std::vector<FlowVector>& Track(const cv::Mat& gray);
 
+  // Track(gray) in two halves, BeginTrack(gray) then FinishTrack(), with the same result, so
+  // that a caller can overlap the first half with other work (Pipeline's lookahead runs it on a
+  // helper thread while the last frame is classified). BeginTrack builds the frame's pyramid
+  // and runs the forward and backward LK of the live tracks (most of the cost); it reads what
+  // the last FinishTrack left and writes only buffers of its own, so the tracker is as before
+  // until FinishTrack. FinishTrack applies the checks that read options which may change in
+  // between (min_corner_ratio, set_min_corner_ratio), detects new features (SetPriorityRegions)
+  // and returns the vectors. `gray` must stay unchanged until FinishTrack returns. No other
+  // member may be called while BeginTrack runs. BeginTrack again, or DiscardTrack(), forgets
+  // a begun frame; FinishTrack without BeginTrack throws std::logic_error.
+  void BeginTrack(const cv::Mat& gray);
+  const std::vector<FlowVector>& FinishTrack();
+  void DiscardTrack();
+
   // Regions (pixels of the frames) where the next Track() call detects features densely, e.g.
   // the boxes of the objects found in the last frame: a car's textureless body gets a handful
   // of grid features, too few to outline it or to out-vote a slipping track. Cleared by each
@@ -154,7 +168,8 @@ class FeatureTracker {
 
   void Reset();
   int num_live_tracks() const { return static_cast<int>(points_.size()); }
-  // Stage times of the last Track() call (always measured: three clock reads per frame).
+  // Stage times of the last Track() / FinishTrack() call, BeginTrack's included (always
+  // measured: a few clock reads per frame).
   const FeatureTrackerTimings& last_timings() const { return timings_; }
 
  private:
@@ -170,6 +185,10 @@ class FeatureTracker {
     int want;
   };
 
+  // BeginTrack's work: the pending frame's pyramid (next_pyramid_, from pending_gray_ or its
+  // downscaled copy) and the forward-backward LK from pyramid_ to it.
+  void BuildPendingPyramid();
+  void ForwardBackward();
   void Detect(const cv::Mat& gray);
   // Occupancy image: 255 where a new feature may go (inside the border, outside the ignore
   // mask, farther than `radius` from every live track).
@@ -192,7 +211,15 @@ class FeatureTracker {
 
   FeatureTrackerOptions options_;
   cv::Mat ignore_mask_;
-  std::vector<cv::Mat> prev_pyramid_, pyramid_;
+  // The last finished frame's pyramid and the begun frame's (swapped by FinishTrack).
+  std::vector<cv::Mat> pyramid_, next_pyramid_;
+  // The begun frame (BeginTrack): its input and tracked images, whether it restarts tracking
+  // (another size), whether the forward-backward LK ran, and its timings so far.
+  bool begun_ = false;
+  bool pending_restart_ = false;
+  bool pending_lk_ = false;
+  cv::Mat pending_gray_, pending_image_;
+  FeatureTrackerTimings pending_timings_;
   cv::Size input_size_;  // the frames' size (empty after Reset())
   cv::Size size_;        // the tracked image's size: input_size_ / the downscale factor
   double scale_x_ = 1.0, scale_y_ = 1.0;  // input pixels per tracked pixel

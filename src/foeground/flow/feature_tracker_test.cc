@@ -402,5 +402,45 @@ TEST(FeatureTracker, SizeChangeRestarts) {
   EXPECT_TRUE(tracker.Track(Texture(320, 180, 6)).empty());
 }
 
+bool SameVectors(const std::vector<FlowVector>& a, const std::vector<FlowVector>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (a[i].track_id != b[i].track_id || a[i].p0 != b[i].p0 || a[i].p1 != b[i].p1 ||
+        a[i].aperture != b[i].aperture) {
+      return false;
+    }
+  }
+  return true;
+}
+
+// The two halves are Track: a begun frame changes nothing until it is finished (a discarded
+// one, even of another size, leaves the tracker as it was), options set in between apply to
+// it, and FinishTrack without BeginTrack is a logic error.
+TEST(FeatureTracker, BeginFinishIsTrackAndDiscardLeavesNoTrace) {
+  const cv::Mat a = Texture(640, 360, 7);
+  std::vector<cv::Mat> frames;
+  for (int k = 0; k < 5; ++k) frames.push_back(Shift(a, 1.7 * k, -0.6 * k));
+  const cv::Mat other = Texture(320, 180, 8);
+  FeatureTrackerOptions o;
+  o.min_corner_ratio = 0.0;
+  FeatureTracker whole(o), halves(o);
+  EXPECT_THROW(halves.FinishTrack(), std::logic_error);
+  for (int k = 0; k < 5; ++k) {
+    const std::vector<FlowVector> expected = whole.Track(frames[k]);
+    if (k == 3) whole.set_min_corner_ratio(0.3);
+    // Begun and dropped: a wrong frame, and a frame of another size.
+    halves.BeginTrack(frames[(k + 2) % 5]);
+    halves.DiscardTrack();
+    halves.BeginTrack(other);
+    halves.BeginTrack(frames[k]);  // begins anew, forgetting `other`
+    if (k == 3) halves.set_min_corner_ratio(0.3);
+    const std::vector<FlowVector> got = halves.FinishTrack();
+    EXPECT_TRUE(SameVectors(expected, got)) << "frame " << k;
+    EXPECT_EQ(whole.num_live_tracks(), halves.num_live_tracks()) << "frame " << k;
+    if (k > 0) EXPECT_GT(got.size(), 200u) << "frame " << k;
+    EXPECT_THROW(halves.FinishTrack(), std::logic_error);
+  }
+}
+
 }  // namespace
 }  // namespace foeground
