@@ -239,7 +239,7 @@ BenchResult RunBench(const BenchOptions& options) {
   };
   const auto read = [&](Input* in) {
     Stopwatch watch;
-    in->decoded = cv::Mat();  // a buffer of its own: the last one may still be in use
+    in->decoded = cv::Mat();     // a buffer of its own: the last one may still be in use
     frames->Read(&in->decoded);  // LoopingSource never ends: it throws instead
     const double read_ms = watch.LapMs();
     in->decode_ms = prefetch ? prefetch->last_decode_ms() : read_ms;
@@ -274,8 +274,7 @@ BenchResult RunBench(const BenchOptions& options) {
       ++result.passes;
       if (result.frames > 0) pipeline.Reset();
     }
-    const cv::Mat ahead =
-        options.lookahead && more && !next.starts_pass ? next.image : cv::Mat();
+    const cv::Mat ahead = options.lookahead && more && !next.starts_pass ? next.image : cv::Mat();
     PipelineTimings t;
     Stopwatch watch;
     const FrameResult r = pipeline.Process(current.image, &t, ahead);

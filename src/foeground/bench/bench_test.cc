@@ -136,6 +136,7 @@ TEST_F(RunBenchTest, LoopsTheInputAndReportsEveryStage) {
   EXPECT_EQ(j.at("frames").get<int>(), 10);
   EXPECT_TRUE(j.at("stages").contains("tracking"));
   EXPECT_TRUE(j.at("pipelined").get<bool>());
+  EXPECT_TRUE(j.at("lookahead").get<bool>());
 }
 
 // Without pipelining the same frames and passes, decoding timed inline and no wait stage.
@@ -144,8 +145,10 @@ TEST_F(RunBenchTest, DecodesInlineWithoutPipelining) {
   o.input = dir_.string();
   o.frames = 10;
   o.pipeline_decode = false;
+  o.lookahead = false;
   const BenchResult r = RunBench(o);
   EXPECT_FALSE(r.pipelined);
+  EXPECT_FALSE(r.lookahead);
   EXPECT_EQ(r.frames, 10);
   EXPECT_EQ(r.passes, 3);
   EXPECT_EQ(r.classified_frames, 7);

@@ -137,8 +137,7 @@ bool SamePixels(const cv::Mat& a, const cv::Mat& b) {
 
 }  // namespace
 
-FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings,
-                              const cv::Mat& next) {
+FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, const cv::Mat& next) {
   const Stopwatch total;
   Stopwatch watch;
   if (frame.empty() || frame.depth() != CV_8U) {
@@ -201,8 +200,8 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings,
     // Feedback to the tracker from the labels only (the track groups), so that dense masks on
     // or off give the same tracks and labels.
     if (options_.attention) next_priority_ = AttentionRegions(report.track_groups);
-    next_min_corner_ratio_ = result.stationary ? options_.tracker.min_corner_ratio
-                                               : options_.moving_min_corner_ratio;
+    next_min_corner_ratio_ =
+        result.stationary ? options_.tracker.min_corner_ratio : options_.moving_min_corner_ratio;
   }
   if (timings) {
     timings->gray_ms = gray_ms;

@@ -139,8 +139,8 @@ TEST(Pipeline, LookaheadGivesTheSameResults) {
       }
       cv::Mat next;
       if (f + 1 < seq.size()) next = frames[f + 1];
-      if (f == 6) next = frames[f + 3];  // not what follows
-      if (f == 9) next = small;          // cannot be processed
+      if (f == 6) next = frames[f + 3];           // not what follows
+      if (f == 9) next = small;                   // cannot be processed
       if (f == 11) next = frames[f + 1].clone();  // the same pixels in another buffer
       const FrameResult a = plain.Process(frames[f]);
       const FrameResult b = ahead.Process(frames[f], nullptr, next);

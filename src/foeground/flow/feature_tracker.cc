@@ -200,8 +200,8 @@ void FeatureTracker::ForwardBackward() {
   // that the forward-backward check cannot tell from a right one.
   forward_.resize(points_.size());
   for (size_t i = 0; i < points_.size(); ++i) forward_[i] = points_[i] + velocities_[i];
-  cv::calcOpticalFlowPyrLK(pyramid_, next_pyramid_, points_, forward_, status_fw_, err_fw_,
-                           window, options_.lk_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+  cv::calcOpticalFlowPyrLK(pyramid_, next_pyramid_, points_, forward_, status_fw_, err_fw_, window,
+                           options_.lk_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
   // Every check but forward-backward and the corner ratio depends on the forward pass alone:
   // run the backward pass only on the tracks that pass them. LK treats every point on its own,
   // so the backward result of a track is the same whichever others are tracked with it.
