@@ -29,6 +29,13 @@ double Cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   return a.x() * b.y() - a.y() * b.x();
 }
 
+// `box` grown by `margin` pixels on every side, clipped to an image of `size`; empty stays empty.
+cv::Rect GrownBox(const cv::Rect& box, int margin, cv::Size size) {
+  if (box.empty()) return cv::Rect();
+  return cv::Rect(box.x - margin, box.y - margin, box.width + 2 * margin, box.height + 2 * margin) &
+         cv::Rect(0, 0, size.width, size.height);
+}
+
 double IoU(const cv::Rect& a, const cv::Rect& b) {
   const double inter = (a & b).area();
   const double uni = a.area() + b.area() - inter;
@@ -996,10 +1003,16 @@ struct GeometricClassifier::Impl {
         // Dense pixels only near the objects the tracks found: DIS spreads an object's flow into
         // the sky and the road around it, and a thin pole's tracks would otherwise seed a
         // region the size of the sky behind it.
-        const cv::Mat k = cv::getStructuringElement(
-            cv::MORPH_ELLIPSE,
-            {2 * options.dense_support_px + 1, 2 * options.dense_support_px + 1});
-        cv::dilate(sparse, support, k);
+        const int reach = options.dense_support_px;
+        const cv::Mat k =
+            cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * reach + 1, 2 * reach + 1});
+        // Only around the moving tracks' pixels: the same image as dilating the whole frame
+        // (nothing farther than `reach` from them is set), at a fraction of the cost (a 25 px
+        // ellipse over 1280x720 was 3.5 of the 6.6 ms of this stage).
+        support.create(size, CV_8UC1);
+        support.setTo(0);
+        const cv::Rect roi = GrownBox(cv::boundingRect(sparse), reach, size);
+        if (!roi.empty()) cv::dilate(sparse(roi), support(roi), k);
         cv::bitwise_and(r.mask, support, r.mask);
       }
     }
@@ -1238,23 +1251,32 @@ struct GeometricClassifier::Impl {
   }
 
   void Objects(FrameResult* r) {
-    cv::Mat& labels = cc_labels;
+    const cv::Mat& labels = cc_labels;
     const cv::Mat& stats = cc_stats;
-    const int num =
-        cv::connectedComponentsWithStats(r->mask, cc_labels, cc_stats, cc_centroids, 8, CV_32S);
+    // Components of the mask's bounding box only (the rest is background): the same components
+    // in the same order as over the whole frame, since the box starts at even coordinates and
+    // OpenCV's block-based labelling then scans every set pixel in the same 2x2 blocks and the
+    // same order. Saves most of the 1.5 ms that the full 1280x720 frame took.
+    cv::Rect roi = cv::boundingRect(r->mask);
+    if (!roi.empty()) {
+      const cv::Point tl(roi.x & ~1, roi.y & ~1);
+      roi = cv::Rect(tl, roi.br()) & cv::Rect(0, 0, size.width, size.height);
+    }
+    const int num = roi.empty() ? 1
+                                : cv::connectedComponentsWithStats(
+                                      r->mask(roi), cc_labels, cc_stats, cc_centroids, 8, CV_32S);
     std::vector<int> count(num, 0);
     for (size_t i = 0; i < r->vectors.size(); ++i) {
       if (r->labels[i] != VectorLabel::kMoving) continue;
       const cv::Point p(cvRound(r->vectors[i].p1.x()), cvRound(r->vectors[i].p1.y()));
-      if (p.x >= 0 && p.y >= 0 && p.x < size.width && p.y < size.height) {
-        ++count[labels.at<int>(p)];
-      }
+      if (roi.contains(p)) ++count[labels.at<int>(p - roi.tl())];
     }
     std::vector<DetectedObject> objects;
     const std::optional<double> h = Height();
     for (int c = 1; c < num; ++c) {
       DetectedObject o;
-      o.box = cv::Rect(stats.at<int>(c, cv::CC_STAT_LEFT), stats.at<int>(c, cv::CC_STAT_TOP),
+      o.box = cv::Rect(roi.x + stats.at<int>(c, cv::CC_STAT_LEFT),
+                       roi.y + stats.at<int>(c, cv::CC_STAT_TOP),
                        stats.at<int>(c, cv::CC_STAT_WIDTH), stats.at<int>(c, cv::CC_STAT_HEIGHT));
       const std::optional<Eigen::Vector3d> foot = Foot(o.box, h);
       if (foot) o.distance_m = foot->dot(last_plane->direction);  // along the road
