@@ -12,6 +12,7 @@
 
 #include "foeground/core/neighbor_grid.h"
 #include "foeground/core/stopwatch.h"
+#include "foeground/detect/mask_ops.h"
 #include "foeground/estimators/homography_estimator.h"
 #include "foeground/estimators/statistics.h"
 
@@ -27,13 +28,6 @@ double Sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
 
 double Cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   return a.x() * b.y() - a.y() * b.x();
-}
-
-// `box` grown by `margin` pixels on every side, clipped to an image of `size`; empty stays empty.
-cv::Rect GrownBox(const cv::Rect& box, int margin, cv::Size size) {
-  if (box.empty()) return cv::Rect();
-  return cv::Rect(box.x - margin, box.y - margin, box.width + 2 * margin, box.height + 2 * margin) &
-         cv::Rect(0, 0, size.width, size.height);
 }
 
 double IoU(const cv::Rect& a, const cv::Rect& b) {
@@ -189,7 +183,8 @@ struct GeometricClassifier::Impl {
   std::vector<Eigen::Vector4d> grid_jacobian;
   // Full-resolution scratch images reused across frames: a fresh multi-megabyte cv::Mat per
   // frame costs page faults and zeroing (the label image alone is 4 bytes per pixel).
-  cv::Mat sparse, support, cc_labels, cc_stats, cc_centroids;
+  cv::Mat sparse, support;
+  BoxedComponents components;
 
   Impl(const Camera& cam, std::optional<double> h, std::optional<double> f, cv::Size s,
        const GeometricClassifierOptions& o)
@@ -1006,13 +1001,10 @@ struct GeometricClassifier::Impl {
         const int reach = options.dense_support_px;
         const cv::Mat k =
             cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * reach + 1, 2 * reach + 1});
-        // Only around the moving tracks' pixels: the same image as dilating the whole frame
-        // (nothing farther than `reach` from them is set), at a fraction of the cost (a 25 px
-        // ellipse over 1280x720 was 3.5 of the 6.6 ms of this stage).
-        support.create(size, CV_8UC1);
-        support.setTo(0);
-        const cv::Rect roi = GrownBox(cv::boundingRect(sparse), reach, size);
-        if (!roi.empty()) cv::dilate(sparse(roi), support(roi), k);
+        // Only around the moving tracks' pixels: the same image as dilating the whole frame, at
+        // a fraction of the cost when they are few (a 25 px ellipse over 1280x720 was 3.5 of
+        // the 6.6 ms of this stage).
+        DilateNearSetPixels(sparse, k, &support);
         cv::bitwise_and(r.mask, support, r.mask);
       }
     }
@@ -1251,36 +1243,24 @@ struct GeometricClassifier::Impl {
   }
 
   void Objects(FrameResult* r) {
-    const cv::Mat& labels = cc_labels;
-    const cv::Mat& stats = cc_stats;
-    // Components of the mask's bounding box only (the rest is background): the same components
-    // in the same order as over the whole frame, since the box starts at even coordinates and
-    // OpenCV's block-based labelling then scans every set pixel in the same 2x2 blocks and the
-    // same order. Saves most of the 1.5 ms that the full 1280x720 frame took.
-    cv::Rect roi = cv::boundingRect(r->mask);
-    if (!roi.empty()) {
-      const cv::Point tl(roi.x & ~1, roi.y & ~1);
-      roi = cv::Rect(tl, roi.br()) & cv::Rect(0, 0, size.width, size.height);
-    }
-    const int num = roi.empty() ? 1
-                                : cv::connectedComponentsWithStats(
-                                      r->mask(roi), cc_labels, cc_stats, cc_centroids, 8, CV_32S);
+    // Components of the mask's bounding box only (the rest is background), the same as over
+    // the whole frame: most of the 1.5 ms that a 1280x720 frame took is saved.
+    LabelComponentsInBox(r->mask, &components);
+    const int num = components.count;
     std::vector<int> count(num, 0);
     for (size_t i = 0; i < r->vectors.size(); ++i) {
       if (r->labels[i] != VectorLabel::kMoving) continue;
-      const cv::Point p(cvRound(r->vectors[i].p1.x()), cvRound(r->vectors[i].p1.y()));
-      if (roi.contains(p)) ++count[labels.at<int>(p - roi.tl())];
+      ++count[components.LabelAt(
+          cv::Point(cvRound(r->vectors[i].p1.x()), cvRound(r->vectors[i].p1.y())))];
     }
     std::vector<DetectedObject> objects;
     const std::optional<double> h = Height();
     for (int c = 1; c < num; ++c) {
       DetectedObject o;
-      o.box = cv::Rect(roi.x + stats.at<int>(c, cv::CC_STAT_LEFT),
-                       roi.y + stats.at<int>(c, cv::CC_STAT_TOP),
-                       stats.at<int>(c, cv::CC_STAT_WIDTH), stats.at<int>(c, cv::CC_STAT_HEIGHT));
+      o.box = components.Bounds(c);
       const std::optional<Eigen::Vector3d> foot = Foot(o.box, h);
       if (foot) o.distance_m = foot->dot(last_plane->direction);  // along the road
-      const int area = stats.at<int>(c, cv::CC_STAT_AREA);
+      const int area = components.Area(c);
       bool keep = area >= options.min_object_area_px;
       if (options.min_object_area_m2 > 0.0 && o.distance_m &&
           *o.distance_m <= options.object_metric_max_distance_m) {

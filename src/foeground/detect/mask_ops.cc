@@ -1,0 +1,47 @@
+#include "foeground/detect/mask_ops.h"
+
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+namespace foeground {
+
+void DilateNearSetPixels(const cv::Mat& mask, const cv::Mat& kernel, cv::Mat* out) {
+  if (mask.type() != CV_8UC1) throw std::invalid_argument("DilateNearSetPixels: 8-bit mask");
+  if (kernel.cols % 2 == 0 || kernel.rows % 2 == 0) {
+    throw std::invalid_argument("DilateNearSetPixels: odd-sized kernel");
+  }
+  out->create(mask.size(), CV_8UC1);
+  out->setTo(0);
+  const cv::Rect box = cv::boundingRect(mask);
+  if (box.empty()) return;
+  const int rx = kernel.cols / 2, ry = kernel.rows / 2;
+  const cv::Rect roi = cv::Rect(box.x - rx, box.y - ry, box.width + 2 * rx, box.height + 2 * ry) &
+                       cv::Rect(0, 0, mask.cols, mask.rows);
+  // Inside roi the result is the whole frame's: OpenCV reads the pixels around a sub-matrix
+  // from the full image, and those within reach of roi but outside it are 0 anyway.
+  cv::Mat dst = (*out)(roi);
+  cv::dilate(mask(roi), dst, kernel);
+}
+
+void LabelComponentsInBox(const cv::Mat& mask, BoxedComponents* out) {
+  if (mask.type() != CV_8UC1) throw std::invalid_argument("LabelComponentsInBox: 8-bit mask");
+  cv::Rect box = cv::boundingRect(mask);
+  if (box.empty()) {
+    out->box = cv::Rect();
+    out->count = 1;
+    out->stats = cv::Mat::zeros(1, 5, CV_32S);
+    out->labels.release();
+    return;
+  }
+  box = cv::Rect(cv::Point(box.x & ~1, box.y & ~1), box.br());
+  out->box = box;
+  out->count = cv::connectedComponentsWithStats(mask(box), out->labels, out->stats, out->centroids,
+                                                8, CV_32S);
+  for (int c = 0; c < out->count; ++c) {
+    out->stats.at<int>(c, cv::CC_STAT_LEFT) += box.x;
+    out->stats.at<int>(c, cv::CC_STAT_TOP) += box.y;
+  }
+}
+
+}  // namespace foeground

@@ -1,0 +1,44 @@
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace foeground {
+
+// Morphology and labelling of sparse masks (mostly background, a few object regions) at the cost
+// of the regions' bounding box instead of the whole frame, with exactly OpenCV's results.
+
+// cv::dilate(mask, *out, kernel) for an 8-bit single-channel mask and an odd-sized kernel with
+// the default (centre) anchor and border: only the mask's non-zero bounding box, grown by the
+// kernel's half-size, is dilated; nothing farther from a set pixel can be set. *out gets the
+// mask's size.
+void DilateNearSetPixels(const cv::Mat& mask, const cv::Mat& kernel, cv::Mat* out);
+
+// cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S) computed on the
+// mask's non-zero bounding box only: the same components, numbered in the same (raster) order.
+// The box's corner is rounded down to even coordinates so that a 2x2-block scan (OpenCV's
+// default for 8-connectivity) pairs the same rows and columns as over the whole frame; the
+// test finds the same labels without the rounding too, so it is a precaution, not a need.
+struct BoxedComponents {
+  cv::Rect box;    // where labels were computed (frame pixels); empty for an empty mask
+  int count = 1;   // number of labels, background (0) included
+  cv::Mat labels;  // CV_32S, box.size(): labels of the pixels of `box`
+  // As OpenCV's, left / top in frame pixels; row 0 (the background) is the box's, not the
+  // frame's (all zero for an empty mask).
+  cv::Mat stats;
+  cv::Mat centroids;  // as OpenCV's, in the box's pixels
+  // Label of a frame pixel (0 outside the box).
+  int LabelAt(const cv::Point& p) const {
+    return box.contains(p) ? labels.at<int>(p - box.tl()) : 0;
+  }
+  cv::Rect Bounds(int label) const {
+    return cv::Rect(stats.at<int>(label, cv::CC_STAT_LEFT), stats.at<int>(label, cv::CC_STAT_TOP),
+                    stats.at<int>(label, cv::CC_STAT_WIDTH),
+                    stats.at<int>(label, cv::CC_STAT_HEIGHT));
+  }
+  int Area(int label) const { return stats.at<int>(label, cv::CC_STAT_AREA); }
+};
+// Reuses `out`'s buffers from call to call.
+void LabelComponentsInBox(const cv::Mat& mask, BoxedComponents* out);
+
+}  // namespace foeground
