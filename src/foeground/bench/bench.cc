@@ -229,7 +229,8 @@ BenchResult RunBench(const BenchOptions& options) {
     frames = std::move(p);
   }
   result.pipelined = options.pipeline_decode;
-  result.lookahead = options.lookahead;
+  // Pipeline::Process uses the next frame in geometric mode only.
+  result.lookahead = options.lookahead && options.pipeline.mode == DetectionMode::kGeometric;
   // One decoded (and resized) frame with what reading it cost.
   struct Input {
     cv::Mat image;     // what the pipeline gets

@@ -39,7 +39,8 @@ struct BenchOptions {
   // does (false: decode and process one after the other).
   bool pipeline_decode = true;
   // Start tracking each next frame while the current one is classified (Pipeline::Process with
-  // `next`), as `foeground run` does; the same results either way.
+  // `next`), as `foeground run` does; the same results either way. Geometric mode only
+  // (Pipeline::Process ignores `next` in paper mode).
   bool lookahead = true;
 
   // Throws std::invalid_argument naming the field.
@@ -65,7 +66,7 @@ struct BenchResult {
   int passes = 0;             // times the input was opened (loops)
   int opencv_threads = 0;     // cv::getNumThreads() during the run
   bool pipelined = false;     // decoding on its own thread (BenchOptions.pipeline_decode)
-  bool lookahead = false;     // BenchOptions.lookahead
+  bool lookahead = false;     // BenchOptions.lookahead, in geometric mode
   // Per stage, over the classified frames, in order: decode (on the decoding thread when
   // pipelined), wait (pipelined only: the processing waiting for a decoded frame), resize (only
   // with a resize), gray, tracking, detection, ego-motion, classification, dense,

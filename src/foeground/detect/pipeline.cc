@@ -92,9 +92,9 @@ Pipeline::Pipeline(const Camera& camera, std::optional<double> camera_height_m,
 Pipeline::~Pipeline() { WaitForLookahead(); }
 
 bool Pipeline::WaitForLookahead() {
-  if (!ahead_.valid()) return false;
+  if (!helper_.pending()) return false;
   try {
-    ahead_.get();
+    helper_.Wait();
     return true;
   } catch (const std::exception&) {
     // The helper's frame could not be tracked: the call that gets it redoes the work on its
@@ -175,9 +175,12 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
   // The helper reads the tracker's live tracks and pyramid and writes only its own buffers
   // (BeginTrack); this thread does not touch the tracker again until it is done.
   // `vectors` is the tracker's, which BeginTrack does not write.
-  if (!next.empty() && next.depth() == CV_8U && next.size() == size_) {
+  // Geometric mode only: paper mode's classification (1-4 ms a frame) leaves too little to
+  // overlap, and the hand-over cost more than it saved (shipped clip, 1280x720, 2 cores, idle:
+  // 35.2 and 37.3 frames/s with the lookahead, 38.4 and 41.7 without).
+  if (geometric_ && !next.empty() && next.depth() == CV_8U && next.size() == size_) {
     have_ahead_ = true;
-    ahead_ = std::async(std::launch::async, [this, next] {
+    helper_.Post([this, next] {
       ToGray(next, &ahead_gray_);
       tracker_.BeginTrack(ahead_gray_);
     });

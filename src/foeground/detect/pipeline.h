@@ -1,6 +1,5 @@
 #pragma once
 
-#include <future>
 #include <memory>
 #include <optional>
 #include <string>
@@ -9,6 +8,7 @@
 #include <opencv2/core.hpp>
 
 #include "foeground/core/camera.h"
+#include "foeground/core/worker_thread.h"
 #include "foeground/detect/frame_result.h"
 #include "foeground/detect/geometric_classifier.h"
 #include "foeground/detect/paper_classifier.h"
@@ -71,7 +71,8 @@ class Pipeline {
   // leave a core idle. The results are the same as without it: the next call checks that its
   // frame is the one given (same gray pixels) and otherwise drops the work. `next` must stay
   // unchanged until the next call (or Reset()) returns. A `next` that cannot be processed (empty,
-  // another size or depth) is ignored; the next call reports it.
+  // another size or depth) is ignored; the next call reports it. Paper mode ignores `next`: its
+  // classification is too short to overlap (measured in pipeline.cc).
   FrameResult Process(const cv::Mat& frame, PipelineTimings* timings, const cv::Mat& next);
   FrameResult Process(const cv::Mat& frame, PipelineTimings* timings = nullptr) {
     return Process(frame, timings, cv::Mat());
@@ -105,9 +106,9 @@ class Pipeline {
   std::optional<double> next_min_corner_ratio_;
   int frame_index_ = 0;
   bool have_previous_ = false;
-  // The helper's work (FeatureTracker::BeginTrack of the next frame). Declared last: destroyed
-  // first, so the destructor's wait happens while everything it uses still exists.
-  std::future<void> ahead_;
+  // Runs the lookahead (FeatureTracker::BeginTrack of the next frame). Declared last: destroyed
+  // first, so its wait for a running task happens while everything the task uses exists.
+  WorkerThread helper_;
 };
 
 }  // namespace foeground
