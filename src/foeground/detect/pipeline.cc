@@ -175,9 +175,9 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
   // The helper reads the tracker's live tracks and pyramid and writes only its own buffers
   // (BeginTrack); this thread does not touch the tracker again until it is done.
   // `vectors` is the tracker's, which BeginTrack does not write.
-  // Geometric mode only: paper mode's classification (1-4 ms a frame) leaves too little to
-  // overlap, and the hand-over cost more than it saved (shipped clip, 1280x720, 2 cores, idle:
-  // 35.2 and 37.3 frames/s with the lookahead, 38.4 and 41.7 without).
+  // Geometric mode only: paper mode's classification (about 3 ms a frame: FOE 0.5, labels 0.4,
+  // masks 2) leaves too little to overlap, and the hand-over cost more than it saved (shipped clip,
+  // 1280x720, 2 cores, idle: 35.2 and 37.3 frames/s with the lookahead, 38.4 and 41.7 without).
   if (geometric_ && !next.empty() && next.depth() == CV_8U && next.size() == size_) {
     have_ahead_ = true;
     helper_.Post([this, next] {
