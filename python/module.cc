@@ -112,12 +112,12 @@ class Detector {
     }
   }
 
-  Result Process(py::handle frame) { return ToPython(Run(frame)); }
+  Result Process(py::handle frame, py::handle next) { return ToPython(Run(frame, next)); }
 
   // cv2.BackgroundSubtractor.apply(image[, fgmask[, learningRate]]) -> fgmask. learningRate is
   // accepted and ignored: there is no background model; the ego-motion is estimated per frame.
   py::array Apply(py::handle image, py::object fgmask, double /*learning_rate*/) {
-    const FrameResult result = Run(image);
+    const FrameResult result = Run(image, py::none());
     if (fgmask.is_none()) return NumpyFromMat(result.mask);
     py::array out = py::reinterpret_borrow<py::array>(fgmask);
     if (!py::isinstance<py::array_t<std::uint8_t>>(fgmask) || out.ndim() != 2 ||
@@ -138,15 +138,22 @@ class Detector {
   }
 
  private:
-  FrameResult Run(py::handle frame) {
-    py::array keep;
+  // next: None, or the frame the next call will get (Pipeline's lookahead: its tracking overlaps
+  // this frame's classification; same results). It is copied, so the caller may reuse its array.
+  FrameResult Run(py::handle frame, py::handle next) {
+    py::array keep, keep_next;
     const cv::Mat image = FrameFromNumpy(frame, "frame", &keep);
+    cv::Mat ahead;
+    if (!next.is_none()) ahead = FrameFromNumpy(next, "next", &keep_next);
     // The pipeline is sized by the first frame (the uncalibrated camera needs that size). The
     // GIL is held here, so two threads cannot both create it.
     if (!pipeline_) Start(image.size());
     py::gil_scoped_release release;
     const std::lock_guard<std::mutex> lock(mutex_);
-    return pipeline_->Process(image);
+    // A copy of its own: the helper thread may still read it after this call returns (the
+    // pipeline holds a reference to it until then), while the caller may reuse its array.
+    const cv::Mat ahead_copy = ahead.empty() ? cv::Mat() : ahead.clone();
+    return pipeline_->Process(image, nullptr, ahead_copy);
   }
 
   void Start(cv::Size size) {
@@ -372,9 +379,11 @@ void BindModule(py::module_& m) {
            py::arg("kitti_camera") = "02", py::arg("ignore_mask") = py::none(),
            py::arg("tracker") = py::none(), py::arg("paper") = py::none(),
            py::arg("geometric") = py::none())
-      .def("process", &Detector::Process, py::arg("frame"),
+      .def("process", &Detector::Process, py::arg("frame"), py::arg("next") = py::none(),
            "Processes the next frame (numpy uint8 HxW or HxWx3 BGR) and returns its Result. The "
-           "first frame has no flow: no FOE, empty mask.")
+           "first frame has no flow: no FOE, empty mask. next: the frame the following call "
+           "will get, if known (geometric mode then tracks it while this one is classified: "
+           "faster, same results; it is copied).")
       .def("apply", &Detector::Apply, py::arg("image"), py::arg("fgmask") = py::none(),
            py::arg("learningRate") = -1.0,
            "As cv2.BackgroundSubtractor.apply: the moving-object mask (uint8 HxW, 255 = "

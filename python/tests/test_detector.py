@@ -88,6 +88,29 @@ def test_result_arrays_are_consistent(synth_straight, synth_results):
     assert len(chained) > 0.5 * len(r.labels) and all(chained)
 
 
+def test_lookahead_gives_the_same_results(clip_frames):
+    # process(frame, next=...) tracks the next frame while this one is classified: the results
+    # must be those of frame-by-frame processing, also when `next` is not what follows.
+    plain = foeground.Detector(CALIB, ignore_mask=HOOD)
+    ahead = foeground.Detector(CALIB, ignore_mask=HOOD)
+    frames = clip_frames[:12]
+    moving = 0
+    for i, frame in enumerate(frames):
+        nxt = frames[i + 1] if i + 1 < len(frames) else None
+        if i == 5:
+            nxt = frames[0]  # not the next frame: its work is dropped
+        a = plain.process(frame)
+        b = ahead.process(frame, next=nxt)
+        np.testing.assert_array_equal(a.mask, b.mask)
+        np.testing.assert_array_equal(a.track_ids, b.track_ids)
+        np.testing.assert_array_equal(a.points, b.points)
+        np.testing.assert_array_equal(a.labels, b.labels)
+        np.testing.assert_array_equal(a.p_moving, b.p_moving)
+        assert a.speed_kmh == b.speed_kmh and a.foe == b.foe
+        moving += int((a.labels == foeground.MOVING).sum())
+    assert moving > 100
+
+
 def test_apply_is_process_mask(clip_frames):
     # Detector.apply mirrors cv2.BackgroundSubtractor.apply: same loop, same masks.
     by_process = foeground.Detector(CALIB, ignore_mask=HOOD)
