@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "foeground/core/stopwatch.h"
+#include "foeground/detect/mask_ops.h"
 #include "foeground/estimators/statistics.h"
 
 namespace foeground {
@@ -185,17 +186,16 @@ void MaskFromMovingVectors(const std::vector<FlowVector>& vectors,
     ends.push_back(p);
   }
   if (ends.empty()) return;
-  cv::Mat cc, stats, centroids;
-  const int num = cv::connectedComponentsWithStats(result->mask, cc, stats, centroids, 8, CV_32S);
+  // The mask's bounding box only (detect/mask_ops.h): the same components as over the frame.
+  BoxedComponents components;
+  LabelComponentsInBox(result->mask, &components);
+  const int num = components.count;
   std::vector<int> count(num, 0);
-  for (const cv::Point& p : ends) {
-    if (p.x >= 0 && p.y >= 0 && p.x < cc.cols && p.y < cc.rows) ++count[cc.at<int>(p)];
-  }
+  for (const cv::Point& p : ends) ++count[components.LabelAt(p)];
   for (int c = 1; c < num; ++c) {
     if (count[c] < min_object_vectors) continue;
     DetectedObject o;
-    o.box = cv::Rect(stats.at<int>(c, cv::CC_STAT_LEFT), stats.at<int>(c, cv::CC_STAT_TOP),
-                     stats.at<int>(c, cv::CC_STAT_WIDTH), stats.at<int>(c, cv::CC_STAT_HEIGHT));
+    o.box = components.Bounds(c);
     o.num_vectors = count[c];
     result->objects.push_back(o);
   }
