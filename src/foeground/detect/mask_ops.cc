@@ -38,7 +38,9 @@ void LabelComponentsInBox(const cv::Mat& mask, BoxedComponents* out) {
   out->box = box;
   out->count = cv::connectedComponentsWithStats(mask(box), out->labels, out->stats, out->centroids,
                                                 8, CV_32S);
-  for (int c = 0; c < out->count; ++c) {
+  // The components' rows only: row 0 (the background) may hold OpenCV's "no pixel" values
+  // (INT_MAX for left / top when the box has no background pixel), which must stay as they are.
+  for (int c = 1; c < out->count; ++c) {
     out->stats.at<int>(c, cv::CC_STAT_LEFT) += box.x;
     out->stats.at<int>(c, cv::CC_STAT_TOP) += box.y;
   }

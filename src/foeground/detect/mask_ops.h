@@ -23,8 +23,8 @@ struct BoxedComponents {
   cv::Rect box;    // where labels were computed (frame pixels); empty for an empty mask
   int count = 1;   // number of labels, background (0) included
   cv::Mat labels;  // CV_32S, box.size(): labels of the pixels of `box`
-  // As OpenCV's, left / top in frame pixels; row 0 (the background) is the box's, not the
-  // frame's (all zero for an empty mask).
+  // As OpenCV's, left / top in frame pixels for the components (rows >= 1); row 0 (the
+  // background) is OpenCV's over the box, in the box's pixels (all zero for an empty mask).
   cv::Mat stats;
   cv::Mat centroids;  // as OpenCV's, in the box's pixels
   // Label of a frame pixel (0 outside the box).

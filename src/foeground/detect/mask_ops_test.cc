@@ -56,6 +56,18 @@ TEST(MaskOps, DilationEqualsOpenCvOverTheWholeFrame) {
 
 TEST(MaskOps, ComponentsInTheBoxAreTheWholeFramesInTheSameOrder) {
   BoxedComponents got;  // reused across calls, as the classifier does
+  // A box without a background pixel (OpenCV leaves the background's left / top at INT_MAX).
+  cv::Mat full = cv::Mat::zeros(100, 120, CV_8UC1);
+  full(cv::Rect(10, 20, 30, 40)).setTo(255);
+  LabelComponentsInBox(full, &got);
+  ASSERT_EQ(got.count, 2);
+  EXPECT_EQ(got.Bounds(1), cv::Rect(10, 20, 30, 40));
+  EXPECT_EQ(got.Area(1), 30 * 40);
+  EXPECT_EQ(got.LabelAt({10, 20}), 1);
+  EXPECT_EQ(got.LabelAt({9, 20}), 0);
+  LabelComponentsInBox(cv::Mat::zeros(100, 120, CV_8UC1), &got);
+  EXPECT_EQ(got.count, 1);
+  EXPECT_EQ(got.LabelAt({10, 20}), 0);
   for (const cv::Size size : {cv::Size(321, 203), cv::Size(640, 360)}) {
     for (unsigned seed = 1; seed <= 40; ++seed) {
       const cv::Mat mask = BlobMask(size, 100 + seed, seed % 9);
