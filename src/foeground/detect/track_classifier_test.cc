@@ -23,6 +23,8 @@ namespace {
 // rays hit a surface, follows each surface point through the scenario's exact motion, loses it
 // when it leaves the image or is occluded (ray cast), and otherwise reports it with Gaussian
 // pixel noise, random dropouts (a missing frame within a track) and random track deaths.
+// The image is cut into 16 x 9 cells (60 x 60 px at 960 x 540) and each frame tops every cell up
+// to `tracks_per_cell` live tracks, as a grid-based tracker does.
 struct SyntheticTracks {
   Camera camera;
   double height_m = 1.5, fps = 20.0;
@@ -47,7 +49,8 @@ Eigen::Matrix3d Yaw(double yaw) {
 
 SyntheticTracks MakeSyntheticTracks(const std::string& scenario, int num_frames,
                                     double noise_px = 0.2, double dropout = 0.05,
-                                    double death = 0.02, std::uint64_t seed = 3) {
+                                    double death = 0.02, std::uint64_t seed = 3,
+                                    int tracks_per_cell = 6) {
   synth::SynthOptions so;
   so.scenario = scenario;
   so.frames = num_frames;
@@ -65,7 +68,7 @@ SyntheticTracks MakeSyntheticTracks(const std::string& scenario, int num_frames,
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<TrackSpec> tracks;
   std::int64_t next_id = 100;  // ids need not start at 0
-  constexpr int kCellsX = 16, kCellsY = 9, kPerCell = 6;
+  constexpr int kCellsX = 16, kCellsY = 9;
 
   for (int f = 0; f < num_frames; ++f) {
     const synth::FrameRenderer renderer = seq.Renderer(f);
@@ -111,7 +114,7 @@ SyntheticTracks MakeSyntheticTracks(const std::string& scenario, int num_frames,
     }
     // Top up the grid cells, as a tracker does.
     for (int c = 0; c < kCellsX * kCellsY; ++c) {
-      for (int attempt = 0; per_cell[c] < kPerCell && attempt < kPerCell; ++attempt) {
+      for (int attempt = 0; per_cell[c] < tracks_per_cell && attempt < tracks_per_cell; ++attempt) {
         const Eigen::Vector2d p(((c % kCellsX) + u(rng)) * w / kCellsX,
                                 ((c / kCellsX) + u(rng)) * h / kCellsY);
         if (p.x() < 2 || p.y() < 2 || p.x() > w - 3 || p.y() > h - 3) continue;
@@ -384,6 +387,64 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, TrackClassifierScenario,
                            for (char& c : n) c = c == '-' ? '_' : c;
                            return n;
                          });
+
+// Track density. Far oncoming cars are found by the object-depth test only, whose bound is as
+// tight as the road track nearest below the car's foot: the denser the tracks near the horizon,
+// the nearer that track. At the scenario tests' 6 tracks per 60 x 60 px cell (864 per frame,
+// one per 600 px^2) oncoming reaches 0.870 causally; from 8 per cell (1152 per frame, one per
+// 450 px^2) every scenario is above 0.9 (measured, pooled over the five seeds, causal:
+// 7 per cell 0.916 / 0.905 / 0.967 / 0.900, 8: 0.936 / 0.928 / 0.962 / 0.917, 10: 0.923 /
+// 0.936 / 0.911 / 0.925, 12: 0.935 / 0.928 / 0.937 / 0.915 on straight / lead-vehicle /
+// crossing / oncoming). Much denser still is not better: at 4x the cells (3456 tracks) precision
+// falls (0.839 / 0.877 / 0.818 / 0.921), since the support and object-extent rules, set for
+// grid trackers of about a thousand tracks, find more false company.
+struct DensityCase {
+  const char* scenario;
+  int per_cell;
+};
+
+class TrackClassifierDensity : public ::testing::TestWithParam<DensityCase> {};
+
+TEST_P(TrackClassifierDensity, CausalFMeasureAtLeast0_9) {
+  const DensityCase c = GetParam();
+  Score geometric;
+  for (const std::uint64_t seed : kSceneSeeds) {
+    const SyntheticTracks data =
+        MakeSyntheticTracks(c.scenario, 60, 0.2, 0.05, 0.02, seed, c.per_cell);
+    geometric += ScoreResults(Classify(data, DetectionMode::kGeometric, false), data);
+  }
+  std::printf("[ density  ] %-13s %2d per cell: moving=%5d | geometric P=%.3f R=%.3f F=%.3f\n",
+              c.scenario, c.per_cell, geometric.Moving(), geometric.Precision(), geometric.Recall(),
+              geometric.F());
+  EXPECT_GE(geometric.F(), 0.9);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Scenarios, TrackClassifierDensity,
+    ::testing::Values(DensityCase{"straight", 8}, DensityCase{"lead-vehicle", 8},
+                      DensityCase{"crossing", 8}, DensityCase{"oncoming", 8},
+                      DensityCase{"straight", 10}, DensityCase{"lead-vehicle", 10},
+                      DensityCase{"crossing", 10}, DensityCase{"oncoming", 10}),
+    [](const auto& info) {
+      std::string n = info.param.scenario;
+      for (char& ch : n) ch = ch == '-' ? '_' : ch;
+      return n + "_" + std::to_string(info.param.per_cell) + "_per_cell";
+    });
+
+// The oncoming scenario's limit is the density: the same scenes with more tracks per cell
+// (nothing else changed) find many more of the oncoming cars' vectors.
+TEST(TrackClassifier, DenserTracksFindMoreOfTheOncomingCars) {
+  Score sparse, dense;
+  for (const std::uint64_t seed : kSceneSeeds) {
+    const SyntheticTracks s = MakeSyntheticTracks("oncoming", 60, 0.2, 0.05, 0.02, seed, 6);
+    sparse += ScoreResults(Classify(s, DetectionMode::kGeometric, false), s);
+    const SyntheticTracks d = MakeSyntheticTracks("oncoming", 60, 0.2, 0.05, 0.02, seed, 10);
+    dense += ScoreResults(Classify(d, DetectionMode::kGeometric, false), d);
+  }
+  // Measured 0.774 -> 0.870.
+  EXPECT_GE(dense.Recall(), sparse.Recall() + 0.06);
+  EXPECT_GE(dense.Precision(), 0.98);
+}
 
 // The offline pass uses whole tracks: flicker along tracks disappears, the start-up delay of
 // the temporal evidence goes (a moving track is moving from its first vector), and the
