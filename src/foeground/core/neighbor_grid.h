@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -19,8 +19,25 @@ class NeighborGrid {
   // radius > 0, pixels (or any unit the points are in).
   NeighborGrid(const std::vector<Eigen::Vector2d>& points, double radius)
       : points_(points), radius_(radius), r2_(radius * radius) {
-    cells_.reserve(points.size());
-    for (size_t i = 0; i < points.size(); ++i) cells_[Key(Cell(points[i]))].push_back(i);
+    // The points sorted by cell (then index), and each occupied cell's range in that order:
+    // three flat arrays instead of a hash map of vectors, which cost an allocation per occupied
+    // cell (about 1,400 a frame over the classifier's grids on the shipped clip, heaptrack).
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> entries(points.size());
+    for (size_t i = 0; i < points.size(); ++i) {
+      entries[i] = {Key(Cell(points[i])), static_cast<std::uint32_t>(i)};
+    }
+    std::sort(entries.begin(), entries.end());
+    order_.resize(entries.size());
+    keys_.reserve(entries.size());
+    starts_.reserve(entries.size() + 1);
+    for (size_t k = 0; k < entries.size(); ++k) {
+      order_[k] = entries[k].second;
+      if (k == 0 || entries[k].first != entries[k - 1].first) {
+        keys_.push_back(entries[k].first);
+        starts_.push_back(static_cast<std::uint32_t>(k));
+      }
+    }
+    starts_.push_back(static_cast<std::uint32_t>(entries.size()));
   }
 
   // Indices j != i with |p_j - p_i| <= radius, ascending, into *out (cleared first).
@@ -29,9 +46,12 @@ class NeighborGrid {
     const Eigen::Vector2i c = Cell(points_[i]);
     for (int dy = -1; dy <= 1; ++dy) {
       for (int dx = -1; dx <= 1; ++dx) {
-        const auto it = cells_.find(Key({c.x() + dx, c.y() + dy}));
-        if (it == cells_.end()) continue;
-        for (size_t j : it->second) {
+        const std::uint64_t key = Key({c.x() + dx, c.y() + dy});
+        const auto it = std::lower_bound(keys_.begin(), keys_.end(), key);
+        if (it == keys_.end() || *it != key) continue;
+        const size_t cell = static_cast<size_t>(it - keys_.begin());
+        for (std::uint32_t k = starts_[cell]; k < starts_[cell + 1]; ++k) {
+          const size_t j = order_[k];
           if (j != i && (points_[j] - points_[i]).squaredNorm() <= r2_) out->push_back(j);
         }
       }
@@ -53,7 +73,9 @@ class NeighborGrid {
 
   const std::vector<Eigen::Vector2d>& points_;
   double radius_, r2_;
-  std::unordered_map<std::uint64_t, std::vector<size_t>> cells_;
+  std::vector<std::uint32_t> order_;   // point indices, grouped by cell
+  std::vector<std::uint64_t> keys_;    // occupied cells' keys, ascending
+  std::vector<std::uint32_t> starts_;  // cell k's points: order_[starts_[k], starts_[k + 1])
 };
 
 }  // namespace foeground
