@@ -91,19 +91,21 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
     double c = cost(r);
     const double steps[5] = {1e-6, 1e-6, 1e-6, 1e-3, 1e-3};
     Eigen::Matrix<double, 5, 5> H_last = Eigen::Matrix<double, 5, 5>::Zero();
+    // The Jacobian and its scratch outlive the iterations: sized once, not allocated each time.
+    Eigen::MatrixXd J;
+    Eigen::VectorXd rp, rm, w;
     for (int it = 0; it < options.refinement_iterations; ++it) {
-      Eigen::MatrixXd J(r.size(), 5);
+      J.resize(r.size(), 5);
       for (int j = 0; j < 5; ++j) {
         Eigen::Matrix<double, 5, 1> xp = x, xm = x;
         xp(j) += steps[j];
         xm(j) -= steps[j];
-        Eigen::VectorXd rp, rm;
         residuals(xp, &rp);
         residuals(xm, &rm);
         J.col(j) = (rp - rm) / (2.0 * steps[j]);
       }
       // IRLS weights of the Huber loss.
-      Eigen::VectorXd w(r.size());
+      w.resize(r.size());
       for (Eigen::Index k = 0; k < r.size(); ++k) {
         const double a = std::abs(r(k));
         w(k) = a <= options.refinement_huber_px ? 1.0 : options.refinement_huber_px / a;

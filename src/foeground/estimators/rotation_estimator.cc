@@ -20,8 +20,17 @@ void RotationEstimatorOptions::Check() const {
 Eigen::Matrix3d KabschRotation(const std::vector<Eigen::Vector3d>& b0,
                                const std::vector<Eigen::Vector3d>& b1,
                                const std::vector<int>& indices) {
+  return KabschRotation(b0, b1, indices.data(), indices.size());
+}
+
+Eigen::Matrix3d KabschRotation(const std::vector<Eigen::Vector3d>& b0,
+                               const std::vector<Eigen::Vector3d>& b1, const int* indices,
+                               size_t count) {
   Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-  for (int i : indices) H += b1[i].normalized() * b0[i].normalized().transpose();
+  for (size_t k = 0; k < count; ++k) {
+    const int i = indices[k];
+    H += b1[i].normalized() * b0[i].normalized().transpose();
+  }
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
   // Guard against a reflection (det = -1) for near-degenerate samples.
@@ -62,7 +71,8 @@ RotationEstimate EstimateRotation(const std::vector<Eigen::Vector3d>& b0,
     const int i = static_cast<int>(rng() % n);
     const int j = static_cast<int>(rng() % n);
     if (i == j || std::abs(u0[i].dot(u0[j])) > 0.99999) continue;  // too close: ill-posed
-    const Eigen::Matrix3d R = KabschRotation(u0, u1, {i, j});
+    const int pair[2] = {i, j};  // not a vector: no allocation per hypothesis
+    const Eigen::Matrix3d R = KabschRotation(u0, u1, pair, 2);
     if (count(R, &cur) > static_cast<int>(best.size())) best.swap(cur);
   }
   if (best.size() < 2) {

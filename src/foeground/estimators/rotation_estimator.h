@@ -41,5 +41,9 @@ RotationEstimate EstimateRotation(const std::vector<Eigen::Vector3d>& b0,
 Eigen::Matrix3d KabschRotation(const std::vector<Eigen::Vector3d>& b0,
                                const std::vector<Eigen::Vector3d>& b1,
                                const std::vector<int>& indices);
+// The same over indices[0, count): the RANSAC loop's two-point samples, without a vector.
+Eigen::Matrix3d KabschRotation(const std::vector<Eigen::Vector3d>& b0,
+                               const std::vector<Eigen::Vector3d>& b1, const int* indices,
+                               size_t count);
 
 }  // namespace foeground
