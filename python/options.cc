@@ -8,6 +8,7 @@
 #include <pybind11/stl.h>
 
 #include "foeground/detect/geometric_classifier.h"
+#include "foeground/detect/mask_refine.h"
 #include "foeground/detect/paper_classifier.h"
 #include "foeground/detect/track_evidence.h"
 #include "foeground/estimators/ego_motion.h"
@@ -214,6 +215,20 @@ void BindOptions(py::module_& m) {
       .def_readwrite("max_log_odds", &TrackEvidenceOptions::max_log_odds)
       .def_readwrite("forget_after_frames", &TrackEvidenceOptions::forget_after_frames);
 
+  OptionsClass<MaskRefineOptions>(
+      m, "MaskRefineOptions",
+      "Geometric mode's appearance refinement of dense masks (C++ MaskRefineOptions, "
+      "detect/mask_refine.h).")
+      .def_readwrite("margin_px", &MaskRefineOptions::margin_px)
+      .def_readwrite("margin_fraction", &MaskRefineOptions::margin_fraction)
+      .def_readwrite("smoothness", &MaskRefineOptions::smoothness)
+      .def_readwrite("histogram_bins", &MaskRefineOptions::histogram_bins)
+      .def_readwrite("colour_bins", &MaskRefineOptions::colour_bins)
+      .def_readwrite("min_region_px", &MaskRefineOptions::min_region_px)
+      .def_readwrite("max_box_px", &MaskRefineOptions::max_box_px)
+      .def_readwrite("max_frame_px", &MaskRefineOptions::max_frame_px)
+      .def_readwrite("seed_radius_px", &MaskRefineOptions::seed_radius_px);
+
   using G = GeometricClassifierOptions;
   OptionsClass<G>(m, "GeometricOptions",
                   "mode='geometric' (C++ GeometricClassifierOptions, "
@@ -263,7 +278,9 @@ void BindOptions(py::module_& m) {
       .def_readwrite("dense_grow_min_z", &G::dense_grow_min_z)
       .def_readwrite("dense_grow_seed_min_z", &G::dense_grow_seed_min_z)
       .def_readwrite("dense_grow_textureless", &G::dense_grow_textureless)
-      .def_readwrite("dense_max_road_flow_px", &G::dense_max_road_flow_px);
+      .def_readwrite("dense_max_road_flow_px", &G::dense_max_road_flow_px)
+      .def_readwrite("refine_masks", &G::refine_masks)
+      .def_readwrite("refine", &G::refine);
 }
 
 }  // namespace foeground::python

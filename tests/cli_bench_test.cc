@@ -51,6 +51,7 @@ TEST(CliBench, PrintsEveryStageAndWritesJson) {
   const nlohmann::json& run = j.at("run");
   EXPECT_EQ(run.at("mode"), "geometric");
   EXPECT_EQ(run.at("dense"), true);
+  EXPECT_EQ(run.at("refine"), true);
   EXPECT_EQ(run.at("size"), nlohmann::json({1280, 720}));
   EXPECT_EQ(run.at("frames").get<int>(), 6);
   EXPECT_EQ(run.at("classified_frames").get<int>(), 5);
@@ -80,9 +81,19 @@ TEST(CliBench, PaperMode) {
   EXPECT_NE(r.stdout_text.find("frames/s"), std::string::npos);
 }
 
+TEST(CliBench, NoRefine) {
+  const CommandResult r = RunCli("bench " + kSample + "/test_video.mp4 --calib " + kSample +
+                                 "/calib.yaml --no-refine --frames 3");
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  EXPECT_NE(r.stdout_text.find(": geometric (dense, no refinement), 1280x720"), std::string::npos)
+      << r.stdout_text;
+}
+
 TEST(CliBench, ExitCodes) {
   EXPECT_EQ(RunCli("bench " + kSample + "/test_video.mp4 --mode bogus").exit_code, 2);
   EXPECT_EQ(RunCli("bench " + kSample + "/test_video.mp4 --mode paper --no-dense").exit_code, 2);
+  EXPECT_EQ(RunCli("bench " + kSample + "/test_video.mp4 --mode paper --no-refine").exit_code, 2);
+  EXPECT_EQ(RunCli("bench " + kSample + "/test_video.mp4 --no-dense --no-refine").exit_code, 2);
   EXPECT_EQ(RunCli("bench " + kSample + "/test_video.mp4 --resize 12y4").exit_code, 2);
   EXPECT_EQ(RunCli("bench " + kSample + "/test_video.mp4 --frames 1").exit_code, 2);
   EXPECT_EQ(RunCli("bench " + kSample + "/missing.mp4").exit_code, 1);

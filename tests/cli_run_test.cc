@@ -218,6 +218,12 @@ TEST(CliErrors, UsageErrorsExitTwo) {
   EXPECT_EQ(RunCli("run").exit_code, 2);
   EXPECT_EQ(RunCli("frobnicate").exit_code, 2);
   EXPECT_EQ(RunCli("run " + kSample + "/test_video.mp4 --out /tmp/x --mode nonsense").exit_code, 2);
+  EXPECT_EQ(
+      RunCli("run " + kSample + "/test_video.mp4 --out /tmp/x --mode paper --no-refine").exit_code,
+      2);
+  EXPECT_EQ(
+      RunCli("run " + kSample + "/test_video.mp4 --out /tmp/x --no-dense --no-refine").exit_code,
+      2);
   EXPECT_EQ(RunCli("--version").exit_code, 0);
 }
 

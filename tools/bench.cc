@@ -19,6 +19,7 @@ struct BenchArgs {
   bench::BenchOptions options;
   std::string mode = "geometric";
   bool no_dense = false;
+  bool no_refine = false;
   bool sweep = false;
   bool no_pipeline = false;
   bool no_lookahead = false;
@@ -50,6 +51,10 @@ void Bench(BenchArgs& args) {
     throw UsageError("--no-dense applies to --mode geometric only");
   }
   o.pipeline.geometric.dense = !args.no_dense;
+  if (args.no_refine && (o.pipeline.mode != DetectionMode::kGeometric || args.no_dense)) {
+    throw UsageError("--no-refine applies to --mode geometric with dense masks only");
+  }
+  o.pipeline.geometric.refine_masks = !args.no_refine;
   o.pipeline_decode = !args.no_pipeline;
   o.lookahead = !args.no_lookahead;
   if (!args.resize.empty()) {
@@ -103,6 +108,8 @@ void RegisterBench(CLI::App& app) {
   cmd->add_option("--mode", args->mode, "Detection mode: geometric or paper")
       ->capture_default_str();
   cmd->add_flag("--no-dense", args->no_dense, "Geometric mode without dense masks");
+  cmd->add_flag("--no-refine", args->no_refine,
+                "Geometric mode: dense masks without their appearance refinement");
   cmd->add_option("--frames", args->options.frames,
                   "Frames to process per run; the input is looped when shorter")
       ->capture_default_str()

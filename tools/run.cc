@@ -70,6 +70,7 @@ struct RunArgs {
   bool write_tracks = false;
   bool overlay_png = false;
   bool no_dense = false;
+  bool no_refine = false;
   std::string ignore_mask;
   int max_frames = 0;
   int threads = 0;
@@ -111,6 +112,10 @@ void Run(const RunArgs& args) {
   }
   // Dense flow shapes the mask and objects only; the labels come from the sparse classifier.
   options.geometric.dense = !args.no_dense;
+  if (args.no_refine && (options.mode != DetectionMode::kGeometric || args.no_dense)) {
+    throw UsageError("--no-refine applies to --mode geometric with dense masks only");
+  }
+  options.geometric.refine_masks = !args.no_refine;
   if (args.speed_kmh) {
     if (!(*args.speed_kmh >= 0.0)) throw UsageError("--speed-kmh must be >= 0");
     options.geometric.known_speed_kmh = args.speed_kmh;
@@ -260,6 +265,8 @@ void RegisterRun(CLI::App& app) {
   cmd->add_flag("--no-video", args->no_video, "Do not write overlay.mp4");
   cmd->add_flag("--no-dense", args->no_dense,
                 "Geometric mode: masks from the moving tracks only, no dense flow (same labels)");
+  cmd->add_flag("--no-refine", args->no_refine,
+                "Geometric mode: dense masks without their appearance refinement (same labels)");
   cmd->add_flag("--overlay-png", args->overlay_png, "Also write overlay/%06d.png per frame");
   cmd->add_flag("--write-tracks", args->write_tracks,
                 "Also write tracks.csv: the tracked points, in the input format of classify");

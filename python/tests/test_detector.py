@@ -199,6 +199,10 @@ def test_options_mirror_cpp_defaults():
     assert (p.moving_absolute_px, p.model.num_points, p.foe.weighting) == (
         1.5, 2000, "flow-magnitude-squared")
     assert "min_object_area_px=600" in repr(g)
+    assert (g.refine_masks, g.refine.max_box_px, g.refine.smoothness) == (True, 4000, 50.0)
+    r = foeground.GeometricOptions(refine={"colour_bins": 64})
+    with pytest.raises(ValueError, match="colour_bins"):
+        r.check()
     # Keyword construction, nested dicts, and check().
     g = foeground.GeometricOptions(min_object_area_px=100, ego={"min_points": 20})
     assert (g.min_object_area_px, g.ego.min_points, g.ego.max_rotation_deg) == (100, 20, 15.0)

@@ -174,6 +174,7 @@ BenchResult RunBench(const BenchOptions& options) {
   result.mode = DetectionModeName(options.pipeline.mode);
   result.dense =
       options.pipeline.mode == DetectionMode::kGeometric && options.pipeline.geometric.dense;
+  result.refine = result.dense && options.pipeline.geometric.refine_masks;
   result.max_features = options.pipeline.tracker.max_features;
   const ScopedOpenCvThreads threads(options.opencv_threads);
   result.opencv_threads = cv::getNumThreads();
@@ -361,7 +362,8 @@ std::string PadLeft(const std::string& s, size_t width) {
 }
 
 std::string ModeText(const BenchResult& r) {
-  return r.mode + (r.mode == "geometric" ? (r.dense ? " (dense)" : " (no dense)") : "");
+  if (r.mode != "geometric") return r.mode;
+  return r.mode + (r.dense ? (r.refine ? " (dense)" : " (dense, no refinement)") : " (no dense)");
 }
 
 const StageStats* FindStage(const BenchResult& r, const std::string& name) {
@@ -445,6 +447,7 @@ nlohmann::json BenchResultToJson(const BenchResult& r) {
   return {{"input", r.input},
           {"mode", r.mode},
           {"dense", r.dense},
+          {"refine", r.refine},
           {"size", {r.size.width, r.size.height}},
           {"native_size", {r.native_size.width, r.native_size.height}},
           {"max_features", r.max_features},

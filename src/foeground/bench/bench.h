@@ -58,6 +58,7 @@ struct BenchResult {
   std::string input;
   std::string mode;           // "geometric" or "paper"
   bool dense = false;         // geometric mode with dense masks
+  bool refine = false;        // ... refined by appearance (GeometricClassifierOptions)
   cv::Size size;              // size the pipeline ran at (after resize)
   cv::Size native_size;       // size the input decodes to
   int max_features = 0;       // FeatureTrackerOptions.max_features

@@ -81,6 +81,7 @@ void GeometricClassifierOptions::Check() const {
     throw std::invalid_argument(std::string("GeometricClassifierOptions.") + f + " " + why);
   };
   ego.Check();
+  refine.Check();
   evidence.Check();
   unobservable_homography.Check();
   if (!(flow_noise_px > 0.0 && std::isfinite(flow_noise_px))) {
@@ -184,6 +185,8 @@ struct GeometricClassifier::Impl {
   // Full-resolution scratch images reused across frames: a fresh multi-megabyte cv::Mat per
   // frame costs page faults and zeroing (the label image alone is 4 bytes per pixel).
   cv::Mat sparse, support;
+  MaskRefineScratch refine_scratch;
+  std::vector<cv::Point> refine_background;
   BoxedComponents components;
 
   Impl(const Camera& cam, std::optional<double> h, std::optional<double> f, cv::Size s,
@@ -673,7 +676,8 @@ struct GeometricClassifier::Impl {
   }
 
   FrameResult Classify(int frame_index, const std::vector<FlowVector>& vectors,
-                       const cv::Mat& prev_gray, const cv::Mat& gray, GeometricReport* report) {
+                       const cv::Mat& prev_gray, const cv::Mat& gray, GeometricReport* report,
+                       const cv::Mat& image) {
     Stopwatch watch;
     FrameResult r;
     r.frame_index = frame_index;
@@ -1009,6 +1013,17 @@ struct GeometricClassifier::Impl {
       }
     }
     cv::bitwise_or(r.mask, sparse, r.mask);
+    if (have_dense && options.refine_masks) {
+      std::vector<cv::Point>& static_points = refine_background;
+      static_points.clear();
+      for (size_t i = 0; i < n; ++i) {
+        if (r.labels[i] != VectorLabel::kStatic) continue;
+        static_points.emplace_back(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
+      }
+      const bool colour = image.type() == CV_8UC3 && image.size() == gray.size();
+      RefineMaskByAppearance(colour ? image : gray, moving_points, static_points, options.refine,
+                             &refine_scratch, &r.mask);
+    }
     Objects(&r);
     rep.timings.masks_ms += watch.LapMs();
     return r;
@@ -1307,8 +1322,8 @@ GeometricClassifier::~GeometricClassifier() = default;
 
 FrameResult GeometricClassifier::Classify(int frame_index, const std::vector<FlowVector>& vectors,
                                           const cv::Mat& prev_gray, const cv::Mat& gray,
-                                          GeometricReport* report) {
-  return impl_->Classify(frame_index, vectors, prev_gray, gray, report);
+                                          GeometricReport* report, const cv::Mat& image) {
+  return impl_->Classify(frame_index, vectors, prev_gray, gray, report, image);
 }
 
 void GeometricClassifier::Reset() { impl_->Reset(); }

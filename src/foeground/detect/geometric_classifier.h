@@ -9,6 +9,7 @@
 
 #include "foeground/core/camera.h"
 #include "foeground/detect/frame_result.h"
+#include "foeground/detect/mask_refine.h"
 #include "foeground/detect/stage_timings.h"
 #include "foeground/detect/track_evidence.h"
 #include "foeground/estimators/ego_motion.h"
@@ -283,6 +284,14 @@ struct GeometricClassifierOptions {
   // DIS underestimates large displacements on the near road, which would read as "slower than
   // the road".
   double dense_max_road_flow_px = 16.0;
+  // With dense masks, each mask region is re-cut by its appearance (detect/mask_refine.h): the
+  // tracks' hulls and discs and the dense regions find the moving object, a colour-based
+  // minimum cut draws its outline. On the nine synthetic scenes (960x540, `compare`) mean mask
+  // F 0.678 -> 0.777, on the DAVIS clip 0.450 -> 0.619, for about 4 ms of CPU a frame on the
+  // shipped 1280x720 clip (docs/bench.md, session 11). Needs the frame (Classify's `image`,
+  // else the gray one); without dense masks the regions are the tracks' and are kept as they are.
+  bool refine_masks = true;
+  MaskRefineOptions refine;
 
   void Check() const;
 };
@@ -314,10 +323,12 @@ class GeometricClassifier {
   ~GeometricClassifier();
 
   // Classifies one frame pair. `vectors` in input-image pixels; prev_gray / gray the two 8-bit
-  // frames (needed only for dense masks; may be empty to skip them).
+  // frames (needed only for dense masks; may be empty to skip them). `image` is the current
+  // frame in colour (8-bit BGR, gray's size) for the masks' appearance refinement
+  // (refine_masks); empty or of another type, it uses gray.
   FrameResult Classify(int frame_index, const std::vector<FlowVector>& vectors,
                        const cv::Mat& prev_gray, const cv::Mat& gray,
-                       GeometricReport* report = nullptr);
+                       GeometricReport* report = nullptr, const cv::Mat& image = cv::Mat());
 
   // Forgets all temporal state (tracks, scale, objects).
   void Reset();

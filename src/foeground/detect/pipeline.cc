@@ -198,7 +198,7 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
     classifier = report.timings;
   } else {
     GeometricReport report;
-    result = geometric_->Classify(frame_index_, vectors, prev_gray_, gray_, &report);
+    result = geometric_->Classify(frame_index_, vectors, prev_gray_, gray_, &report, frame);
     classifier = report.timings;
     // Feedback to the tracker from the labels only (the track groups), so that dense masks on
     // or off give the same tracks and labels.

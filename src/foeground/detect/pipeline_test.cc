@@ -17,6 +17,9 @@ struct Coverage {
     return predicted + truth > 0 ? 2.0 * true_positive / static_cast<double>(predicted + truth)
                                  : 0.0;
   }
+  double Precision() const {
+    return predicted > 0 ? true_positive / static_cast<double>(predicted) : 0.0;
+  }
 };
 
 Coverage RunPipeline(const synth::SynthSequence& seq, const PipelineOptions& options) {
@@ -83,10 +86,32 @@ TEST(Pipeline, AttentionPutsTracksOnMovingObjects) {
 TEST(Pipeline, RelativeGrowthToleranceFillsAnOncomingCarsPanels) {
   const synth::SynthSequence seq = SmallSequence("oncoming", 60);
   PipelineOptions relative;
+  // The growth on its own: the appearance refinement re-cuts the grown regions (with it, 0.699
+  // vs 0.695).
+  relative.geometric.refine_masks = false;
   PipelineOptions fixed = relative;
   fixed.geometric.dense_grow_flow_tolerance_rel = 0.0;
   const Coverage with = RunPipeline(seq, relative), without = RunPipeline(seq, fixed);
   EXPECT_GT(with.F(), without.F() + 0.006) << with.F() << " vs " << without.F();
+}
+
+// The appearance refinement (detect/mask_refine.h) of the dense masks: the hull of the tracks
+// of the car ahead spans the buildings and the sky between them, which the cut by colour
+// removes. Measured here (640x360, 40 frames): straight F 0.848 vs 0.699, precision 0.813 vs
+// 0.558; crossing F 0.607 vs 0.530, precision 0.595 vs 0.489. About half the smaller gains is
+// asserted.
+TEST(Pipeline, AppearanceRefinementRaisesMaskPrecisionAndF) {
+  for (const char* scenario : {"straight", "crossing"}) {
+    const synth::SynthSequence seq = SmallSequence(scenario, 40);
+    PipelineOptions on;
+    PipelineOptions off = on;
+    off.geometric.refine_masks = false;
+    const Coverage with = RunPipeline(seq, on), without = RunPipeline(seq, off);
+    EXPECT_GT(with.F(), without.F() + 0.035)
+        << scenario << ": " << with.F() << " vs " << without.F();
+    EXPECT_GT(with.Precision(), without.Precision() + 0.05)
+        << scenario << ": " << with.Precision() << " vs " << without.Precision();
+  }
 }
 
 // Everything a FrameResult says, compared exactly; "" when equal, else the first difference.

@@ -1,0 +1,279 @@
+#include "foeground/detect/mask_refine.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+#include <string>
+
+namespace foeground {
+
+void MaskRefineOptions::Check() const {
+  auto fail = [](const std::string& field, const std::string& what) {
+    throw std::invalid_argument("MaskRefineOptions." + field + " " + what);
+  };
+  if (margin_px < 1) fail("margin_px", "must be >= 1");
+  if (!(margin_fraction >= 0.0) || !std::isfinite(margin_fraction)) {
+    fail("margin_fraction", "must be finite and >= 0");
+  }
+  if (!(smoothness > 0.0) || !std::isfinite(smoothness)) {
+    fail("smoothness", "must be finite and > 0");
+  }
+  if (histogram_bins < 2 || histogram_bins > 256) fail("histogram_bins", "must be in 2..256");
+  if (colour_bins < 2 || colour_bins > 32) fail("colour_bins", "must be in 2..32");
+  if (min_region_px < 1) fail("min_region_px", "must be >= 1");
+  if (max_box_px < 64) fail("max_box_px", "must be >= 64");
+  if (max_frame_px < max_box_px) fail("max_frame_px", "must be >= max_box_px");
+  if (seed_radius_px < 0) fail("seed_radius_px", "must be >= 0");
+}
+
+namespace {
+
+// Costs become integer capacities at this many units per nat.
+constexpr double kUnitsPerNat = 100.0;
+
+// Fixed labels of the box's pixels.
+constexpr unsigned char kFree = 0, kFixedForeground = 1, kFixedBackground = 2;
+
+// -log of a smoothed, never-zero histogram density per bin. The histogram is a grid of `side`
+// bins along each of `dims` axes (1: gray levels, 3: colour channels).
+void NegLogDensity(int side, int dims, std::vector<double>* hist, std::vector<double>* smooth,
+                   std::vector<float>* cost) {
+  const int bins = static_cast<int>(hist->size());
+  // [1 2 1] / 4 along every axis (clamped at the ends), twice for gray levels: neighbouring
+  // levels are alike, and a region's few hundred pixels leave gaps between its levels that are
+  // not evidence against them.
+  const int passes = dims == 1 ? 2 : 1;
+  for (int pass = 0; pass < passes; ++pass) {
+    int stride = 1;
+    for (int axis = 0; axis < dims; ++axis, stride *= side) {
+      smooth->resize(bins);
+      for (int b = 0; b < bins; ++b) {
+        const int coordinate = (b / stride) % side;
+        const double l = (*hist)[coordinate > 0 ? b - stride : b];
+        const double r = (*hist)[coordinate + 1 < side ? b + stride : b];
+        (*smooth)[b] = 0.25 * l + 0.5 * (*hist)[b] + 0.25 * r;
+      }
+      hist->swap(*smooth);
+    }
+  }
+  double total = 0.0;
+  for (double h : *hist) total += h;
+  // Half a count per bin: a level never seen is unlikely, not impossible.
+  const double alpha = 0.5;
+  cost->resize(bins);
+  for (int b = 0; b < bins; ++b) {
+    (*cost)[b] = static_cast<float>(-std::log(((*hist)[b] + alpha) / (total + alpha * bins)));
+  }
+}
+
+void FixDisc(const cv::Point& centre, int radius, unsigned char label, cv::Mat* fixed) {
+  cv::circle(*fixed, centre, radius, label, cv::FILLED);
+}
+
+}  // namespace
+
+void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& foreground_seeds,
+                            const std::vector<cv::Point>& background_seeds,
+                            const MaskRefineOptions& options, MaskRefineScratch* scratch,
+                            cv::Mat* mask) {
+  if (image.empty() || (image.type() != CV_8UC1 && image.type() != CV_8UC3)) {
+    throw std::invalid_argument(
+        "RefineMaskByAppearance: image must be a non-empty CV_8UC1 or CV_8UC3 image");
+  }
+  if (mask->size() != image.size() || mask->type() != CV_8UC1) {
+    throw std::invalid_argument("RefineMaskByAppearance: mask must be CV_8UC1 of image's size");
+  }
+  MaskRefineScratch& s = *scratch;
+  BoxedComponents& components = s.components;
+  LabelComponentsInBox(*mask, &components);
+  if (components.count <= 1) return;
+  s.refined.create(mask->size(), CV_8UC1);
+  s.refined.setTo(0);
+  const cv::Rect frame(0, 0, image.cols, image.rows);
+  const bool colour = image.channels() == 3;
+  const int side = colour ? options.colour_bins : options.histogram_bins;
+  const int dims = colour ? 3 : 1;
+  const int bins = colour ? side * side * side : side;
+  const double gamma = options.smoothness;
+  // A fixed pixel's terminal link outweighs the four boundaries it could be cut along.
+  const MaxFlowGraph::Capacity hard =
+      1 + static_cast<MaxFlowGraph::Capacity>(std::ceil(kUnitsPerNat * 4 * gamma));
+  // The boxes, and the frame's budget: when their pixels (each capped at max_box_px) add up to
+  // more than max_frame_px, every cap shrinks by the same ratio.
+  s.boxes.clear();
+  double total_px = 0.0;
+  for (int c = 1; c < components.count; ++c) {
+    const cv::Rect bounds = components.Bounds(c);
+    const int margin = options.margin_px + static_cast<int>(options.margin_fraction *
+                                                            std::max(bounds.width, bounds.height));
+    const cv::Rect box = cv::Rect(bounds.x - margin, bounds.y - margin, bounds.width + 2 * margin,
+                                  bounds.height + 2 * margin) &
+                         frame;
+    s.boxes.push_back(box);
+    if (components.Area(c) >= options.min_region_px) {
+      total_px += std::min<double>(box.area(), options.max_box_px);
+    }
+  }
+  const double cap =
+      options.max_box_px * std::min(1.0, static_cast<double>(options.max_frame_px) / total_px);
+  for (int c = 1; c < components.count; ++c) {
+    const cv::Rect bounds = components.Bounds(c);
+    if (components.Area(c) < options.min_region_px) {
+      // Too small for a histogram: kept as it is.
+      for (int y = bounds.y; y < bounds.br().y; ++y) {
+        const int* l = components.labels.ptr<int>(y - components.box.y) - components.box.x;
+        unsigned char* out = s.refined.ptr<unsigned char>(y);
+        for (int x = bounds.x; x < bounds.br().x; ++x) {
+          if (l[x] == c) out[x] = 255;
+        }
+      }
+      continue;
+    }
+    const cv::Rect box = s.boxes[c - 1];
+    const int factor =
+        std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(box.area()) / cap))));
+    const cv::Size small((box.width + factor - 1) / factor, (box.height + factor - 1) / factor);
+    // The region's pixels in the box, at the cut's resolution.
+    s.box_region.create(box.size(), CV_8UC1);
+    s.box_region.setTo(0);
+    const cv::Rect labelled = box & components.box;
+    for (int y = labelled.y; y < labelled.br().y; ++y) {
+      const int* l = components.labels.ptr<int>(y - components.box.y) - components.box.x;
+      unsigned char* r = s.box_region.ptr<unsigned char>(y - box.y) - box.x;
+      for (int x = labelled.x; x < labelled.br().x; ++x) r[x] = l[x] == c ? 255 : 0;
+    }
+    cv::Mat region = s.box_region, pixels = image(box);
+    if (factor > 1) {
+      cv::resize(image(box), s.box_image, small, 0, 0, cv::INTER_AREA);
+      pixels = s.box_image;
+      cv::resize(s.box_region, s.box_region_small, small, 0, 0, cv::INTER_NEAREST);
+      region = s.box_region_small;
+    }
+    const int w = small.width, h = small.height;
+    // Histogram bin of every pixel.
+    s.box_bins.resize(static_cast<size_t>(w) * h);
+    for (int y = 0; y < h; ++y) {
+      const unsigned char* g = pixels.ptr<unsigned char>(y);
+      int* b = s.box_bins.data() + static_cast<size_t>(y) * w;
+      for (int x = 0; x < w; ++x) {
+        if (colour) {
+          const unsigned char* v = g + 3 * x;
+          b[x] = ((v[0] * side / 256) * side + v[1] * side / 256) * side + v[2] * side / 256;
+        } else {
+          b[x] = g[x] * side / 256;
+        }
+      }
+    }
+    // Fixed labels: the box's border is background (the cut closes inside the box), static
+    // tracks are background, the region's moving tracks foreground.
+    s.box_fixed.create(small, CV_8UC1);
+    s.box_fixed.setTo(kFree);
+    cv::rectangle(s.box_fixed, cv::Rect(0, 0, w, h), kFixedBackground, 1);
+    const int radius = options.seed_radius_px / factor;
+    for (const cv::Point& p : foreground_seeds) {
+      if (!box.contains(p) || components.LabelAt(p) != c) continue;
+      FixDisc((p - box.tl()) / factor, radius, kFixedForeground, &s.box_fixed);
+    }
+    // Static tracks win over moving ones where they overlap: the moving label is the rarer
+    // claim.
+    for (const cv::Point& p : background_seeds) {
+      if (!box.contains(p)) continue;
+      FixDisc((p - box.tl()) / factor, radius, kFixedBackground, &s.box_fixed);
+    }
+    // Histograms: the region against the rest of the box.
+    s.fg_hist.assign(bins, 0.0);
+    s.bg_hist.assign(bins, 0.0);
+    double fg_count = 0.0;
+    for (int y = 0; y < h; ++y) {
+      const int* b = s.box_bins.data() + static_cast<size_t>(y) * w;
+      const unsigned char* r = region.ptr<unsigned char>(y);
+      for (int x = 0; x < w; ++x) {
+        if (r[x]) {
+          s.fg_hist[b[x]] += 1.0;
+          fg_count += 1.0;
+        } else {
+          s.bg_hist[b[x]] += 1.0;
+        }
+      }
+    }
+    if (fg_count < 1.0) continue;  // the region vanished in the reduction
+    NegLogDensity(side, dims, &s.fg_hist, &s.smooth, &s.cost_fg);
+    NegLogDensity(side, dims, &s.bg_hist, &s.smooth, &s.cost_bg);
+    // Squared intensity (gray) or colour (sum over channels) difference of two pixels.
+    auto diff2 = [&](int x0, int y0, int x1, int y1) {
+      const unsigned char* a = pixels.ptr<unsigned char>(y0) + dims * x0;
+      const unsigned char* b = pixels.ptr<unsigned char>(y1) + dims * x1;
+      double d2 = 0.0;
+      for (int k = 0; k < dims; ++k) {
+        const double d = static_cast<double>(a[k]) - b[k];
+        d2 += d * d;
+      }
+      return d2;
+    };
+    // Contrast: beta = 1 / (2 <d^2>) over the box's 4-neighbour pairs (GrabCut's), so that the
+    // boundary cost exp(-beta d^2) adapts to the box's own contrast.
+    double sum2 = 0.0;
+    long pairs = 0;
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        if (x + 1 < w) {
+          sum2 += diff2(x, y, x + 1, y);
+          ++pairs;
+        }
+        if (y + 1 < h) {
+          sum2 += diff2(x, y, x, y + 1);
+          ++pairs;
+        }
+      }
+    }
+    const double beta = sum2 > 0.0 ? pairs / (2.0 * sum2) : 0.0;
+    const float units_gamma = static_cast<float>(kUnitsPerNat * gamma);
+    const float neg_beta = static_cast<float>(-beta);
+    auto link = [&](int x0, int y0, int x1, int y1) {
+      return static_cast<MaxFlowGraph::Capacity>(
+          units_gamma * std::exp(neg_beta * static_cast<float>(diff2(x0, y0, x1, y1))) + 0.5f);
+    };
+    // A reduced pixel stands for factor^2 pixels and a reduced boundary pair for factor pairs:
+    // weighing the data by factor keeps the balance of the full-resolution cut.
+    const double data_units = kUnitsPerNat * factor;
+    MaxFlowGraph& graph = s.graph;
+    graph.Reset(w * h, 2 * w * h);
+    for (int y = 0; y < h; ++y) {
+      const unsigned char* f = s.box_fixed.ptr<unsigned char>(y);
+      const int* b = s.box_bins.data() + static_cast<size_t>(y) * w;
+      for (int x = 0; x < w; ++x) {
+        const int i = y * w + x;
+        if (f[x] == kFixedForeground) {
+          graph.AddTerminalWeights(i, hard, 0);
+        } else if (f[x] == kFixedBackground) {
+          graph.AddTerminalWeights(i, 0, hard);
+        } else {
+          // Cut from the source (labelled background) costs -log p_bg; cut from the sink
+          // (labelled foreground) costs -log p_fg.
+          graph.AddTerminalWeights(i, std::lround(data_units * s.cost_bg[b[x]]),
+                                   std::lround(data_units * s.cost_fg[b[x]]));
+        }
+        if (x + 1 < w) {
+          const MaxFlowGraph::Capacity l = link(x, y, x + 1, y);
+          graph.AddEdge(i, i + 1, l, l);
+        }
+        if (y + 1 < h) {
+          const MaxFlowGraph::Capacity l = link(x, y, x, y + 1);
+          graph.AddEdge(i, i + w, l, l);
+        }
+      }
+    }
+    graph.Solve();
+    for (int y = 0; y < box.height; ++y) {
+      unsigned char* out = s.refined.ptr<unsigned char>(box.y + y) + box.x;
+      const int ys = y / factor;
+      for (int x = 0; x < box.width; ++x) {
+        if (graph.IsSourceSide(ys * w + x / factor)) out[x] = 255;
+      }
+    }
+  }
+  s.refined.copyTo(*mask);
+}
+
+}  // namespace foeground

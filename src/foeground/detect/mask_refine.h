@@ -1,0 +1,69 @@
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "foeground/core/max_flow.h"
+#include "foeground/detect/mask_ops.h"
+
+namespace foeground {
+
+// Appearance refinement of a motion mask (GrabCut-style: Rother, Kolmogorov and Blake,
+// "GrabCut", SIGGRAPH 2004, with histograms for its colour models, one iteration). Motion tells
+// which object moves but draws its outline badly: the convex hull of sparse tracks spans the
+// background between them (the sky above a car ahead, the building behind), and discs around tracks
+// stick out of a car's sides. Each connected region of the mask is re-cut inside a box around it by
+// a minimum cut that weighs, per pixel, how much its colour (or gray level) looks like the region's
+// against the surroundings' (histograms of the region and of the rest of the box), and, per pair of
+// neighbours, a cost for a boundary that falls away from a colour edge. Moving tracks are
+// fixed foreground and static tracks fixed background.
+struct MaskRefineOptions {
+  // The box around a region: its bounding box grown by margin_px + margin_fraction x its larger
+  // side on every side (pixels; >= 1 and >= 0). The box's outermost pixels are fixed background;
+  // the rest may change label, and supplies the background histogram.
+  int margin_px = 2;
+  double margin_fraction = 0.25;
+  // Weight of the boundary cost between 4-neighbours of equal colour, relative to the data
+  // term's log-likelihoods (nats). GrabCut's gamma. > 0.
+  double smoothness = 50.0;
+  // Histogram bins: of gray levels for a gray image (2..256), per channel for a colour one
+  // (2..32; colour_bins^3 in all). Fewer are smoother, more separate close colours.
+  int histogram_bins = 32;
+  int colour_bins = 8;
+  // Regions of fewer pixels are kept as they are: too few pixels for a histogram. >= 1.
+  int min_region_px = 30;
+  // Boxes of more pixels are cut at a reduced resolution (by the smallest integer factor that
+  // brings them to at most this many), to bound the cost of a large near object. >= 64.
+  // When the boxes of a frame (each counted up to max_box_px) add up to more than max_frame_px,
+  // every box's bound shrinks in proportion (>= max_box_px): the cut costs about a third of a
+  // microsecond per pixel (2 cores, 2.1 GHz), so the two bound it to a few milliseconds.
+  int max_box_px = 4000;
+  int max_frame_px = 12000;
+  // Seeds (tracks) fix the labels in a disc of this radius around them, pixels (>= 0).
+  int seed_radius_px = 1;
+
+  void Check() const;
+};
+
+// Buffers reused from call to call.
+struct MaskRefineScratch {
+  MaxFlowGraph graph;
+  BoxedComponents components;
+  cv::Mat box_image, box_region, box_region_small, box_fixed, refined;
+  std::vector<int> box_bins;
+  std::vector<cv::Rect> boxes;
+  std::vector<double> fg_hist, bg_hist, smooth;
+  std::vector<float> cost_fg, cost_bg;
+};
+
+// Refines `mask` (CV_8UC1, 0 / 255, the size of `image`: CV_8UC1 gray or CV_8UC3 colour) in
+// place as above.
+// `foreground_seeds` (moving tracks) inside a region are fixed foreground of that region;
+// `background_seeds` (static tracks) are fixed background. Pixels no region's box reaches stay
+// background. Throws std::invalid_argument on mismatched sizes or types.
+void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& foreground_seeds,
+                            const std::vector<cv::Point>& background_seeds,
+                            const MaskRefineOptions& options, MaskRefineScratch* scratch,
+                            cv::Mat* mask);
+
+}  // namespace foeground

@@ -1,0 +1,179 @@
+#include "foeground/detect/mask_refine.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+namespace foeground {
+namespace {
+
+// A frame with a textured two-tone background (sky over road) and a uniform object: the
+// intensities differ by far more than the texture's noise, so the object's outline is the only
+// strong edge inside it.
+struct Scene {
+  cv::Mat image;   // CV_8UC3
+  cv::Mat object;  // CV_8UC1 0/255: the true object
+};
+
+Scene MakeScene(cv::Size size, const cv::Rect& object, const cv::Scalar& object_colour,
+                const cv::Scalar& sky, const cv::Scalar& road, unsigned seed) {
+  Scene s;
+  s.image.create(size, CV_8UC3);
+  s.image.rowRange(0, size.height / 2).setTo(sky);
+  s.image.rowRange(size.height / 2, size.height).setTo(road);
+  cv::theRNG().state = seed;
+  cv::Mat signed_noise(size, CV_16SC3), image16;
+  cv::randn(signed_noise, cv::Scalar::all(0), cv::Scalar::all(4));
+  s.image.convertTo(image16, CV_16SC3);
+  image16 += signed_noise;
+  image16.convertTo(s.image, CV_8UC3);  // saturating
+  s.image(object).setTo(object_colour);
+  s.object = cv::Mat::zeros(size, CV_8UC1);
+  s.object(object).setTo(255);
+  return s;
+}
+
+int Errors(const cv::Mat& a, const cv::Mat& b) { return cv::countNonZero(a != b); }
+
+const cv::Size kSize(320, 240);
+const cv::Rect kCar(130, 110, 60, 40);  // straddles the horizon (row 120)
+
+// The hull of a car's tracks that also took in background tracks above it (the bleed seen on
+// the synthetic straight scene): a wedge from the car's top up into the sky.
+cv::Mat BledMask() {
+  cv::Mat mask = cv::Mat::zeros(kSize, CV_8UC1);
+  const std::vector<cv::Point> hull = {{130, 150}, {189, 150}, {189, 110},
+                                       {175, 70},  {145, 70},  {130, 110}};
+  cv::fillConvexPoly(mask, hull, 255);
+  return mask;
+}
+
+TEST(RefineMaskByAppearance, CutsTheHullBackToTheObject) {
+  const Scene s = MakeScene(kSize, kCar, {40, 40, 200}, {230, 200, 160}, {90, 90, 90}, 1);
+  cv::Mat mask = BledMask();
+  const int before = Errors(mask, s.object);
+  MaskRefineScratch scratch;
+  RefineMaskByAppearance(s.image, {}, {}, MaskRefineOptions(), &scratch, &mask);
+  // The outline may be off by a pixel all round: at most the perimeter's worth of errors.
+  const int perimeter = 2 * (kCar.width + kCar.height);
+  ASSERT_GT(before, 1500);  // the wedge: 1869 px
+  EXPECT_LE(Errors(mask, s.object), perimeter) << "before " << before;
+}
+
+TEST(RefineMaskByAppearance, TrimsAHaloOfDiscsAroundTheObject) {
+  const Scene s = MakeScene(kSize, kCar, {40, 40, 200}, {230, 200, 160}, {90, 90, 90}, 2);
+  cv::Mat mask;
+  cv::dilate(s.object, mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, {13, 13}));
+  MaskRefineScratch scratch;
+  RefineMaskByAppearance(s.image, {}, {}, MaskRefineOptions(), &scratch, &mask);
+  EXPECT_LE(Errors(mask, s.object), 2 * (kCar.width + kCar.height));
+}
+
+TEST(RefineMaskByAppearance, UsesColourWhereGrayLevelsAreEqual) {
+  // Object and road of (nearly) one gray level, different hues: only colour separates them.
+  const cv::Scalar red(40, 40, 200), grayish(88, 88, 88);
+  cv::Mat probe(1, 2, CV_8UC3), probe_gray;
+  probe.at<cv::Vec3b>(0, 0) = cv::Vec3b(40, 40, 200);
+  probe.at<cv::Vec3b>(0, 1) = cv::Vec3b(88, 88, 88);
+  cv::cvtColor(probe, probe_gray, cv::COLOR_BGR2GRAY);
+  ASSERT_NEAR(probe_gray.at<unsigned char>(0, 0), probe_gray.at<unsigned char>(0, 1), 2);
+  const cv::Rect low_car(130, 150, 60, 40);  // all on the road
+  const Scene s = MakeScene(kSize, low_car, red, {230, 200, 160}, grayish, 3);
+  cv::Mat halo;
+  cv::dilate(s.object, halo, cv::getStructuringElement(cv::MORPH_ELLIPSE, {13, 13}));
+  MaskRefineScratch scratch;
+  cv::Mat colour_mask = halo.clone(), gray_mask = halo.clone(), gray;
+  cv::cvtColor(s.image, gray, cv::COLOR_BGR2GRAY);
+  RefineMaskByAppearance(s.image, {}, {}, MaskRefineOptions(), &scratch, &colour_mask);
+  RefineMaskByAppearance(gray, {}, {}, MaskRefineOptions(), &scratch, &gray_mask);
+  const int perimeter = 2 * (low_car.width + low_car.height);
+  EXPECT_LE(Errors(colour_mask, s.object), perimeter);
+  EXPECT_GT(Errors(gray_mask, s.object), 2 * perimeter);
+}
+
+TEST(RefineMaskByAppearance, SeedsFixTheirLabels) {
+  // A static track inside the object is background around it, whatever its colour says; a
+  // moving track in the bled wedge keeps a foreground disc there.
+  const Scene s = MakeScene(kSize, kCar, {40, 40, 200}, {230, 200, 160}, {90, 90, 90}, 4);
+  cv::Mat mask = BledMask();
+  MaskRefineOptions options;
+  options.seed_radius_px = 2;
+  const cv::Point static_track(160, 130), moving_track(160, 85);
+  MaskRefineScratch scratch;
+  RefineMaskByAppearance(s.image, {moving_track}, {static_track}, options, &scratch, &mask);
+  EXPECT_EQ(mask.at<unsigned char>(static_track), 0);
+  EXPECT_EQ(mask.at<unsigned char>(moving_track), 255);
+  EXPECT_EQ(mask.at<unsigned char>(moving_track + cv::Point(2, 0)), 255);
+  EXPECT_EQ(mask.at<unsigned char>(140, 140), 255);  // the object elsewhere is kept
+}
+
+TEST(RefineMaskByAppearance, LargeBoxesAreCutAtReducedResolution) {
+  // A box of ~24000 px cut at most 2000 px: factor 4; the outline is then off by up to 4 px.
+  const cv::Rect big(60, 60, 200, 120);
+  const Scene s = MakeScene(kSize, big, {40, 40, 200}, {230, 200, 160}, {90, 90, 90}, 5);
+  cv::Mat halo;
+  cv::dilate(s.object, halo, cv::getStructuringElement(cv::MORPH_ELLIPSE, {21, 21}));
+  MaskRefineOptions options;
+  options.max_box_px = 2000;
+  options.max_frame_px = 2000;
+  MaskRefineScratch scratch;
+  cv::Mat mask = halo.clone();
+  RefineMaskByAppearance(s.image, {}, {}, options, &scratch, &mask);
+  const int perimeter = 2 * (big.width + big.height);
+  EXPECT_LT(Errors(mask, s.object), Errors(halo, s.object) / 2);
+  EXPECT_LE(Errors(mask, s.object), 4 * perimeter);
+}
+
+TEST(RefineMaskByAppearance, KeepsSmallRegionsAndEmptyMasks) {
+  const Scene s = MakeScene(kSize, kCar, {40, 40, 200}, {230, 200, 160}, {90, 90, 90}, 6);
+  cv::Mat mask = cv::Mat::zeros(kSize, CV_8UC1);
+  MaskRefineScratch scratch;
+  RefineMaskByAppearance(s.image, {}, {}, MaskRefineOptions(), &scratch, &mask);
+  EXPECT_EQ(cv::countNonZero(mask), 0);
+  // A 4x4 blob in the sky: below min_region_px (30), kept although it is sky.
+  mask(cv::Rect(20, 20, 4, 4)).setTo(255);
+  RefineMaskByAppearance(s.image, {}, {}, MaskRefineOptions(), &scratch, &mask);
+  EXPECT_EQ(cv::countNonZero(mask), 16);
+}
+
+TEST(RefineMaskByAppearance, RejectsBadInputsAndOptions) {
+  MaskRefineScratch scratch;
+  cv::Mat mask = cv::Mat::zeros(kSize, CV_8UC1);
+  EXPECT_THROW(RefineMaskByAppearance(cv::Mat(), {}, {}, {}, &scratch, &mask),
+               std::invalid_argument);
+  EXPECT_THROW(RefineMaskByAppearance(cv::Mat(kSize, CV_32FC1), {}, {}, {}, &scratch, &mask),
+               std::invalid_argument);
+  EXPECT_THROW(
+      RefineMaskByAppearance(cv::Mat(cv::Size(10, 10), CV_8UC1), {}, {}, {}, &scratch, &mask),
+      std::invalid_argument);
+  auto message = [](MaskRefineOptions o) {
+    try {
+      o.Check();
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  MaskRefineOptions o;
+  EXPECT_EQ(message(o), "");
+  o.smoothness = 0.0;
+  EXPECT_NE(message(o).find("smoothness"), std::string::npos);
+  o = MaskRefineOptions();
+  o.histogram_bins = 1;
+  EXPECT_NE(message(o).find("histogram_bins"), std::string::npos);
+  o = MaskRefineOptions();
+  o.colour_bins = 64;
+  EXPECT_NE(message(o).find("colour_bins"), std::string::npos);
+  o = MaskRefineOptions();
+  o.max_frame_px = o.max_box_px - 1;
+  EXPECT_NE(message(o).find("max_frame_px"), std::string::npos);
+  o = MaskRefineOptions();
+  o.margin_px = 0;
+  EXPECT_NE(message(o).find("margin_px"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace foeground
