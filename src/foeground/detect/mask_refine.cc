@@ -88,8 +88,6 @@ void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& 
   BoxedComponents& components = s.components;
   LabelComponentsInBox(*mask, &components);
   if (components.count <= 1) return;
-  s.refined.create(mask->size(), CV_8UC1);
-  s.refined.setTo(0);
   const cv::Rect frame(0, 0, image.cols, image.rows);
   const bool colour = image.channels() == 3;
   const int side = colour ? options.colour_bins : options.histogram_bins;
@@ -117,13 +115,16 @@ void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& 
   }
   const double cap =
       options.max_box_px * std::min(1.0, static_cast<double>(options.max_frame_px) / total_px);
+  // The labels hold the regions now: the mask is rewritten in place (every set pixel lies in
+  // the labelled box), each region's cut OR-ed in.
+  (*mask)(components.box).setTo(0);
   for (int c = 1; c < components.count; ++c) {
     const cv::Rect bounds = components.Bounds(c);
     if (components.Area(c) < options.min_region_px) {
       // Too small for a histogram: kept as it is.
       for (int y = bounds.y; y < bounds.br().y; ++y) {
         const int* l = components.labels.ptr<int>(y - components.box.y) - components.box.x;
-        unsigned char* out = s.refined.ptr<unsigned char>(y);
+        unsigned char* out = mask->ptr<unsigned char>(y);
         for (int x = bounds.x; x < bounds.br().x; ++x) {
           if (l[x] == c) out[x] = 255;
         }
@@ -134,21 +135,27 @@ void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& 
     const int factor =
         std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(box.area()) / cap))));
     const cv::Size small((box.width + factor - 1) / factor, (box.height + factor - 1) / factor);
-    // The region's pixels in the box, at the cut's resolution.
-    s.box_region.create(box.size(), CV_8UC1);
-    s.box_region.setTo(0);
-    const cv::Rect labelled = box & components.box;
-    for (int y = labelled.y; y < labelled.br().y; ++y) {
-      const int* l = components.labels.ptr<int>(y - components.box.y) - components.box.x;
-      unsigned char* r = s.box_region.ptr<unsigned char>(y - box.y) - box.x;
-      for (int x = labelled.x; x < labelled.br().x; ++x) r[x] = l[x] == c ? 255 : 0;
+    // The region's pixels in the box, at the cut's resolution (the nearest full-resolution
+    // pixel, as INTER_NEAREST picks it).
+    s.box_region.create(small, CV_8UC1);
+    for (int ys = 0; ys < small.height; ++ys) {
+      unsigned char* r = s.box_region.ptr<unsigned char>(ys);
+      const int y = box.y + ys * factor;
+      if (y < components.box.y || y >= components.box.br().y) {
+        std::fill(r, r + small.width, 0);
+        continue;
+      }
+      const int* l = components.labels.ptr<int>(y - components.box.y);
+      for (int xs = 0; xs < small.width; ++xs) {
+        const int x = box.x + xs * factor - components.box.x;
+        r[xs] = x >= 0 && x < components.box.width && l[x] == c ? 255 : 0;
+      }
     }
-    cv::Mat region = s.box_region, pixels = image(box);
+    const cv::Mat& region = s.box_region;
+    cv::Mat pixels = image(box);
     if (factor > 1) {
       cv::resize(image(box), s.box_image, small, 0, 0, cv::INTER_AREA);
       pixels = s.box_image;
-      cv::resize(s.box_region, s.box_region_small, small, 0, 0, cv::INTER_NEAREST);
-      region = s.box_region_small;
     }
     const int w = small.width, h = small.height;
     // Histogram bin of every pixel.
@@ -265,15 +272,19 @@ void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& 
       }
     }
     graph.Solve();
-    for (int y = 0; y < box.height; ++y) {
-      unsigned char* out = s.refined.ptr<unsigned char>(box.y + y) + box.x;
-      const int ys = y / factor;
-      for (int x = 0; x < box.width; ++x) {
-        if (graph.IsSourceSide(ys * w + x / factor)) out[x] = 255;
-      }
+    s.box_cut.create(small, CV_8UC1);
+    for (int y = 0; y < h; ++y) {
+      unsigned char* out = s.box_cut.ptr<unsigned char>(y);
+      for (int x = 0; x < w; ++x) out[x] = graph.IsSourceSide(y * w + x) ? 255 : 0;
+    }
+    cv::Mat target = (*mask)(box);
+    if (factor > 1) {
+      cv::resize(s.box_cut, s.box_cut_full, box.size(), 0, 0, cv::INTER_NEAREST);
+      cv::bitwise_or(target, s.box_cut_full, target);
+    } else {
+      cv::bitwise_or(target, s.box_cut, target);
     }
   }
-  s.refined.copyTo(*mask);
 }
 
 }  // namespace foeground

@@ -49,7 +49,7 @@ struct MaskRefineOptions {
 struct MaskRefineScratch {
   MaxFlowGraph graph;
   BoxedComponents components;
-  cv::Mat box_image, box_region, box_region_small, box_fixed, refined;
+  cv::Mat box_image, box_region, box_fixed, box_cut, box_cut_full;
   std::vector<int> box_bins;
   std::vector<cv::Rect> boxes;
   std::vector<double> fg_hist, bg_hist, smooth;
