@@ -176,7 +176,11 @@ void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& 
     // tracks are background, the region's moving tracks foreground.
     s.box_fixed.create(small, CV_8UC1);
     s.box_fixed.setTo(kFree);
-    cv::rectangle(s.box_fixed, cv::Rect(0, 0, w, h), kFixedBackground, 1);
+    // Not along the frame's own edges: a near car that leaves the image goes on to its edge.
+    if (box.x > 0) s.box_fixed.col(0).setTo(kFixedBackground);
+    if (box.br().x < frame.width) s.box_fixed.col(w - 1).setTo(kFixedBackground);
+    if (box.y > 0) s.box_fixed.row(0).setTo(kFixedBackground);
+    if (box.br().y < frame.height) s.box_fixed.row(h - 1).setTo(kFixedBackground);
     const int radius = options.seed_radius_px / factor;
     for (const cv::Point& p : foreground_seeds) {
       if (!box.contains(p) || components.LabelAt(p) != c) continue;

@@ -72,6 +72,21 @@ TEST(RefineMaskByAppearance, TrimsAHaloOfDiscsAroundTheObject) {
   EXPECT_LE(Errors(mask, s.object), 2 * (kCar.width + kCar.height));
 }
 
+TEST(RefineMaskByAppearance, AnObjectLeavingTheFrameKeepsItsPixelsAtTheEdge) {
+  // The box's border is fixed background only inside the frame: at the frame's edge the object
+  // goes on.
+  // Touches the left and bottom edges (240 rows).
+  const Scene s =
+      MakeScene(kSize, {0, 150, 60, 90}, {40, 40, 200}, {230, 200, 160}, {90, 90, 90}, 7);
+  cv::Mat mask;
+  cv::dilate(s.object, mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, {13, 13}));
+  MaskRefineScratch scratch;
+  RefineMaskByAppearance(s.image, {}, {}, MaskRefineOptions(), &scratch, &mask);
+  EXPECT_LE(Errors(mask, s.object), 60 + 90);  // its two inner sides, a pixel each
+  EXPECT_EQ(cv::countNonZero(mask.col(0)), 90);
+  EXPECT_EQ(cv::countNonZero(mask.row(kSize.height - 1)), 60);
+}
+
 TEST(RefineMaskByAppearance, UsesColourWhereGrayLevelsAreEqual) {
   // Object and road of (nearly) one gray level, different hues: only colour separates them.
   const cv::Scalar red(40, 40, 200), grayish(88, 88, 88);
