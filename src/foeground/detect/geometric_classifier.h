@@ -287,7 +287,7 @@ struct GeometricClassifierOptions {
   // With dense masks, each mask region is re-cut by its appearance (detect/mask_refine.h): the
   // tracks' hulls and discs and the dense regions find the moving object, a colour-based
   // minimum cut draws its outline. On the nine synthetic scenes (960x540, `compare`) mean mask
-  // F 0.678 -> 0.777, on the DAVIS clip 0.450 -> 0.619, for about 4 ms of CPU a frame on the
+  // F 0.678 -> 0.786, on the DAVIS clip 0.450 -> 0.589, for 5-8 ms of CPU a frame on the
   // shipped 1280x720 clip (docs/bench.md, session 11). Needs the frame (Classify's `image`,
   // else the gray one); without dense masks the regions are the tracks' and are kept as they are.
   bool refine_masks = true;

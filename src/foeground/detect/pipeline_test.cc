@@ -97,7 +97,7 @@ TEST(Pipeline, RelativeGrowthToleranceFillsAnOncomingCarsPanels) {
 
 // The appearance refinement (detect/mask_refine.h) of the dense masks: the hull of the tracks
 // of the car ahead spans the buildings and the sky between them, which the cut by colour
-// removes. Measured here (640x360, 40 frames): straight F 0.848 vs 0.699, precision 0.813 vs
+// removes. Measured here (640x360, 40 frames): straight F 0.845 vs 0.699, precision 0.808 vs
 // 0.558; crossing F 0.607 vs 0.530, precision 0.595 vs 0.489. About half the smaller gains is
 // asserted.
 TEST(Pipeline, AppearanceRefinementRaisesMaskPrecisionAndF) {
