@@ -49,11 +49,12 @@ struct MaskRefineOptions {
 struct MaskRefineScratch {
   MaxFlowGraph graph;
   BoxedComponents components;
-  cv::Mat box_image, box_region, box_fixed, box_cut, box_cut_full;
+  cv::Mat box_image, box_padded, box_region, box_fixed;
   std::vector<int> box_bins;
   std::vector<cv::Rect> boxes;
   std::vector<double> fg_hist, bg_hist, smooth;
-  std::vector<float> cost_fg, cost_bg;
+  std::vector<float> cost_fg, cost_bg, d2_right, d2_down;
+  std::vector<unsigned char> box_cut;
 };
 
 // Refines `mask` (CV_8UC1, 0 / 255, the size of `image`: CV_8UC1 gray or CV_8UC3 colour) in

@@ -142,6 +142,49 @@ TEST(RefineMaskByAppearance, LargeBoxesAreCutAtReducedResolution) {
   EXPECT_LE(Errors(mask, s.object), 4 * perimeter);
 }
 
+// At a reduced resolution the cut's pixel is a block of factor x factor pixels, also where the
+// box is no multiple of the factor: the outline is then off by less than one block on every side,
+// the far ones included.
+TEST(RefineMaskByAppearance, ReducedCutIsOffByLessThanOneBlockOnEverySide) {
+  const cv::Size size(400, 300);
+  // From mid-frame to the bottom right, where the box is clipped and the object's far edges lie
+  // close to the box's.
+  for (const cv::Point& corner : {cv::Point(71, 63), cv::Point(120, 150), cv::Point(181, 160),
+                                  cv::Point(193, 168), cv::Point(195, 171)}) {
+    const cv::Rect object(corner.x, corner.y, 203, 127);
+    const Scene s = MakeScene(size, object, {40, 40, 200}, {230, 200, 160}, {90, 90, 90}, 7);
+    cv::Mat halo;
+    cv::dilate(s.object, halo, cv::getStructuringElement(cv::MORPH_ELLIPSE, {15, 15}));
+    MaskRefineOptions options;
+    options.max_box_px = 2000;
+    options.max_frame_px = 2000;
+    // The box: the halo's bounds grown by margin_px + margin_fraction x its larger side,
+    // clipped to the frame; the factor: the smallest integer that brings it to max_box_px.
+    const cv::Rect bounds = cv::boundingRect(halo);
+    const int margin = options.margin_px + static_cast<int>(options.margin_fraction *
+                                                            std::max(bounds.width, bounds.height));
+    const cv::Rect box = cv::Rect(bounds.x - margin, bounds.y - margin, bounds.width + 2 * margin,
+                                  bounds.height + 2 * margin) &
+                         cv::Rect(0, 0, size.width, size.height);
+    const int factor = static_cast<int>(
+        std::ceil(std::sqrt(static_cast<double>(box.area()) / options.max_box_px)));
+    ASSERT_GE(factor, 3);
+    MaskRefineScratch scratch;
+    cv::Mat mask = halo.clone();
+    RefineMaskByAppearance(s.image, {}, {}, options, &scratch, &mask);
+    // Every wrong pixel lies within one block of the true outline.
+    cv::Mat near_outline;
+    cv::Mat outline = cv::Mat::zeros(size, CV_8UC1);
+    cv::rectangle(outline, object, 255, 1);
+    cv::dilate(outline, near_outline,
+               cv::getStructuringElement(cv::MORPH_RECT, {2 * factor - 1, 2 * factor - 1}));
+    const cv::Mat wrong = mask != s.object;
+    EXPECT_EQ(cv::countNonZero(wrong & ~near_outline), 0)
+        << "object at " << corner << ", box " << box << ", factor " << factor;
+    EXPECT_GT(cv::countNonZero(mask & s.object), 0.95 * object.area());
+  }
+}
+
 TEST(RefineMaskByAppearance, KeepsSmallRegionsAndEmptyMasks) {
   const Scene s = MakeScene(kSize, kCar, {40, 40, 200}, {230, 200, 160}, {90, 90, 90}, 6);
   cv::Mat mask = cv::Mat::zeros(kSize, CV_8UC1);
