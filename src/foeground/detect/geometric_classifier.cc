@@ -177,14 +177,14 @@ struct GeometricClassifier::Impl {
   // Dense flow.
   cv::Ptr<cv::DISOpticalFlow> dis;
   cv::Size small_size;
-  cv::Mat prev_small, cur_small, flow, texture, zmap, moving_small, grown, dense_full;
+  cv::Mat prev_small, cur_small, flow, texture, zmap, moving_small, grown;
   // Per dense-grid pixel: its ideal (undistorted) full-resolution coordinate and the 2x2
   // Jacobian of the undistortion there (distorted flow -> ideal flow), row-major [a b c d].
   std::vector<Eigen::Vector2d> grid_ideal;
   std::vector<Eigen::Vector4d> grid_jacobian;
   // Full-resolution scratch images reused across frames: a fresh multi-megabyte cv::Mat per
   // frame costs page faults and zeroing (the label image alone is 4 bytes per pixel).
-  cv::Mat sparse, support;
+  cv::Mat sparse, sparse_small, support;
   MaskRefineScratch refine_scratch;
   std::vector<cv::Point> refine_background;
   BoxedComponents components;
@@ -993,24 +993,31 @@ struct GeometricClassifier::Impl {
     rep.timings.dense_ms = watch.LapMs();
     if (have_dense) {
       FuseDense(moving_points, grows);
-      cv::resize(moving_small, dense_full, size, 0, 0, cv::INTER_NEAREST);
-      r.mask = dense_full.clone();
       // A camera that truly stands still has reliable dense flow (the stop-and-go scene loses
       // mask F 0.540 -> 0.495 with the support); one whose translation is unobservable still
       // has parallax, and DIS spreads it (DAVIS: 0.34 -> 0.46 with the support).
       if (options.dense_support_px > 0 && (!ego.stationary || unobservable)) {
         // Dense pixels only near the objects the tracks found: DIS spreads an object's flow into
         // the sky and the road around it, and a thin pole's tracks would otherwise seed a
-        // region the size of the sky behind it.
-        const int reach = options.dense_support_px;
+        // region the size of the sky behind it. At the dense resolution, where the dense mask
+        // is: a dense pixel is kept if its block is within reach of the track-based mask, that
+        // mask reduced to the dense grid (a block is set where most of its pixels are) and
+        // dilated by the reach at that scale. The kept area differs from a full-resolution
+        // dilation's by less than a block, at a small fraction of its cost (a 25 px ellipse over
+        // up to 1280x720 was 3.3 of the masks stage's 15 ms). Mask F as with the full-resolution
+        // dilation (mean over the 9 synthetic scenes 0.787 vs 0.786, DAVIS 0.588 vs 0.589); a
+        // block set by any of its pixels (max-pooling) lost 0.013 on DAVIS.
+        cv::resize(sparse, sparse_small, small_size, 0, 0, cv::INTER_AREA);
+        cv::threshold(sparse_small, sparse_small, 127, 255, cv::THRESH_BINARY);
+        const int reach =
+            std::max(1, static_cast<int>(std::lround(options.dense_support_px * small_size.width /
+                                                     static_cast<double>(size.width))));
         const cv::Mat k =
             cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * reach + 1, 2 * reach + 1});
-        // Only around the moving tracks' pixels: the same image as dilating the whole frame, at
-        // a fraction of the cost when they are few (a 25 px ellipse over 1280x720 was 3.5 of
-        // the 6.6 ms of this stage).
-        DilateNearSetPixels(sparse, k, &support);
-        cv::bitwise_and(r.mask, support, r.mask);
+        DilateNearSetPixels(sparse_small, k, &support);
+        cv::bitwise_and(moving_small, support, moving_small);
       }
+      cv::resize(moving_small, r.mask, size, 0, 0, cv::INTER_NEAREST);
     }
     cv::bitwise_or(r.mask, sparse, r.mask);
     if (have_dense && options.refine_masks) {
@@ -1196,7 +1203,7 @@ struct GeometricClassifier::Impl {
     cv::morphologyEx(grown, moving_small, cv::MORPH_CLOSE, k3);
   }
 
-  // Dense per-pixel evidence into dense_full (full-resolution 8-bit mask). `H` is the
+  // Dense per-pixel evidence into moving_small (the dense resolution). `H` is the
   // background's motion t -> t-1 and `flow_noise_px` the sparse vectors' noise, both of this
   // frame (see Classify). Returns false when it could not run (no previous frame).
   bool Dense(const cv::Mat& prev_gray, const cv::Mat& gray, const EgoMotion& ego,

@@ -36,6 +36,12 @@ void LabelComponentsInBox(const cv::Mat& mask, BoxedComponents* out) {
   }
   box = cv::Rect(cv::Point(box.x & ~1, box.y & ~1), box.br());
   out->box = box;
+  // Labels go into a buffer of the mask's size, kept from call to call: the box's size changes
+  // every frame, and a fresh buffer for it would be page-faulted in each time.
+  if (out->storage.rows < mask.rows || out->storage.cols < mask.cols) {
+    out->storage.create(mask.size(), CV_32S);
+  }
+  out->labels = out->storage(cv::Rect(0, 0, box.width, box.height));
   out->count = cv::connectedComponentsWithStats(mask(box), out->labels, out->stats, out->centroids,
                                                 8, CV_32S);
   // The components' rows only: row 0 (the background) may hold OpenCV's "no pixel" values

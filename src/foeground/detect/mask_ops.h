@@ -27,6 +27,7 @@ struct BoxedComponents {
   // background) is OpenCV's over the box, in the box's pixels (all zero for an empty mask).
   cv::Mat stats;
   cv::Mat centroids;  // as OpenCV's, in the box's pixels
+  cv::Mat storage;    // CV_32S, at least the mask's size: `labels` is its top-left corner
   // Label of a frame pixel (0 outside the box).
   int LabelAt(const cv::Point& p) const {
     return box.contains(p) ? labels.at<int>(p - box.tl()) : 0;

@@ -106,6 +106,7 @@ bool Pipeline::WaitForLookahead() {
 void Pipeline::Reset() {
   WaitForLookahead();
   have_ahead_ = false;
+  ahead_frame_.release();
   // The attention regions are in the forgotten frame's pixels; the corner-ratio floor stays
   // (as the tracker's options do across its Reset).
   next_priority_.clear();
@@ -155,11 +156,20 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
   if (have_ahead_) {
     have_ahead_ = false;
     const bool ok = WaitForLookahead();
-    ToGray(frame, &check_gray_);
-    begun = ok && SamePixels(check_gray_, ahead_gray_);
-    if (!begun) tracker_.DiscardTrack();
-    // This frame's gray image: the helper's (identical) or this call's conversion.
-    std::swap(gray_, begun ? ahead_gray_ : check_gray_);
+    // The frame given as `next` (unchanged since, as Process requires) against this one:
+    // the same buffer, or byte for byte. Comparing the colour frames, not gray images, keeps the
+    // colour conversion (1-2 ms at 1280x720) off this thread when they agree, as they do.
+    begun = ok && (frame.data == ahead_frame_.data
+                       ? frame.size() == ahead_frame_.size() && frame.step == ahead_frame_.step &&
+                             frame.type() == ahead_frame_.type()
+                       : SamePixels(frame, ahead_frame_));
+    ahead_frame_.release();
+    if (begun) {
+      std::swap(gray_, ahead_gray_);
+    } else {
+      tracker_.DiscardTrack();
+      ToGray(frame, &gray_);
+    }
   } else {
     ToGray(frame, &gray_);
   }
@@ -180,6 +190,7 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
   // 1280x720, 2 cores, idle: 35.2 and 37.3 frames/s with the lookahead, 38.4 and 41.7 without).
   if (geometric_ && !next.empty() && next.depth() == CV_8U && next.size() == size_) {
     have_ahead_ = true;
+    ahead_frame_ = next;
     helper_.Post([this, next] {
       ToGray(next, &ahead_gray_);
       tracker_.BeginTrack(ahead_gray_);

@@ -69,7 +69,7 @@ class Pipeline {
   // then starts on a helper thread as soon as this frame's features are detected, and runs
   // while this frame is classified, whose single-threaded parts (ego-motion, labels, masks)
   // leave a core idle. The results are the same as without it: the next call checks that its
-  // frame is the one given (same gray pixels) and otherwise drops the work. `next` must stay
+  // frame is the one given (same pixels) and otherwise drops the work. `next` must stay
   // unchanged until the next call (or Reset()) returns. A `next` that cannot be processed (empty,
   // another size or depth) is ignored; the next call reports it. Paper mode ignores `next`: its
   // classification is too short to overlap (measured in pipeline.cc).
@@ -96,9 +96,9 @@ class Pipeline {
   std::unique_ptr<PaperClassifier> paper_;
   std::unique_ptr<GeometricClassifier> geometric_;
   cv::Mat gray_, prev_gray_;
-  // Lookahead: the next frame's gray image (converted on the helper thread) and this call's
-  // conversion of its frame, to compare.
-  cv::Mat ahead_gray_, check_gray_;
+  // Lookahead: the frame given as `next` (compared with the one the next call is given) and its
+  // gray image (converted on the helper thread).
+  cv::Mat ahead_frame_, ahead_gray_;
   bool have_ahead_ = false;
   // The classifier's feedback to the tracker, applied before the next frame's tracks are
   // finished (never while the helper runs): attention regions and the corner-ratio floor.
