@@ -75,6 +75,7 @@ void FeatureTrackerOptions::Check() const {
   if (max_features < 1) fail("max_features", "must be >= 1");
   if (grid_cols < 1) fail("grid_cols", "must be >= 1");
   if (grid_rows < 1) fail("grid_rows", "must be >= 1");
+  if (barren_retry_frames < 1) fail("barren_retry_frames", "must be >= 1");
   if (!(redetect_fraction > 0.0 && redetect_fraction <= 1.0)) {
     fail("redetect_fraction", "must be in (0, 1]");
   }
@@ -137,6 +138,8 @@ void FeatureTracker::Reset() {
   velocities_.clear();
   vectors_.clear();
   priority_.clear();
+  detections_ = 0;
+  cell_retry_at_.clear();
   input_size_ = cv::Size();
   size_ = cv::Size();
 }
@@ -328,14 +331,16 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
   priority_.clear();
   // The cells to top up, in raster order.
   cell_jobs_.clear();
+  const int detection = detections_++;
+  if (cell_retry_at_.size() != cell_count_.size()) cell_retry_at_.assign(cell_count_.size(), 0);
   for (int cy = 0; cy < rows; ++cy) {
     for (int cx = 0; cx < cols; ++cx) {
       const int have = cell_count_[cy * cols + cx];
-      if (have >= min_live) continue;
+      if (have >= min_live || detection < cell_retry_at_[cy * cols + cx]) continue;
       const cv::Rect cell = cv::Rect(cx * cell_w, cy * cell_h, cell_w, cell_h) &
                             cv::Rect(0, 0, size_.width, size_.height);
       if (cell.width < 3 || cell.height < 3) continue;
-      cell_jobs_.push_back({cell, share - have});
+      cell_jobs_.push_back({cell, share - have, cy * cols + cx});
     }
   }
   if (cell_jobs_.empty()) {
@@ -369,6 +374,9 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
   for (int k = 0; k < num_jobs; ++k) {
     const cv::Rect& cell = cell_jobs_[k].rect;
     for (const cv::Point2f& c : cell_corners_[k]) AddFeature(c + cv::Point2f(cell.tl()));
+    if (cell_corners_[k].empty()) {
+      cell_retry_at_[cell_jobs_[k].cell] = detection + options_.barren_retry_frames;
+    }
   }
   SeedVelocities(num_old, num_old, cell_w, cell_h);
 }

@@ -24,6 +24,13 @@ struct FeatureTrackerOptions {
   int grid_rows = 9;
   // Cells are re-detected when their live tracks fall below this fraction of their share.
   double redetect_fraction = 0.7;
+  // A cell whose last search found no new corner is searched again only this many frames
+  // later (1 = every frame; >= 1): sky and plain road stay below their share and would be
+  // searched every frame for nothing (on the shipped clip 37 of the 85 cells searched a frame
+  // found nothing). At 2 detection takes 5.8 instead of 7.4-8.1 ms a frame at 1280x720, mask F
+  // and the real clips' objects as at 1; at 3, 5.4 ms, but KITTI's car ahead was lost in two
+  // more frames.
+  int barren_retry_frames = 2;
   // Feature detector: Shi-Tomasi (minimum eigenvalue) or FAST.
   enum class Detector { kShiTomasi, kFast };
   Detector detector = Detector::kShiTomasi;
@@ -183,6 +190,7 @@ class FeatureTracker {
   struct CellJob {
     cv::Rect rect;
     int want;
+    int cell;  // index in the grid, row-major
   };
 
   // BeginTrack's work: the pending frame's pyramid (next_pyramid_, from pending_gray_ or its
@@ -243,6 +251,10 @@ class FeatureTracker {
   // each cell's new corners.
   std::vector<int> cell_count_;
   std::vector<CellJob> cell_jobs_;
+  // Detections since the last Reset, and per cell the first one at which it is searched again
+  // (barren_retry_frames).
+  int detections_ = 0;
+  std::vector<int> cell_retry_at_;
   std::vector<DetectScratch> detect_scratch_;
   std::vector<std::vector<cv::Point2f>> cell_corners_;
   std::vector<cv::Point2f> priority_corners_;

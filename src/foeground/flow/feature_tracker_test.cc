@@ -85,6 +85,37 @@ TEST(FeatureTracker, UniformFramesGiveNoFeatures) {
   EXPECT_EQ(tracker.num_live_tracks(), 0);
 }
 
+// A cell whose search found nothing is searched again barren_retry_frames later: texture that
+// appears in the uniform right half at frame 3 gets its first features at the first search at or
+// after it (searches at 0, r, 2r, ...: frame 3 for r = 1 and 3, frame 4 for r = 2). Counted from
+// x = 360 on: the cells at 320-360 hold corners on the half's edge, so are not barren.
+TEST(FeatureTracker, BarrenCellsAreSearchedAgainAfterBarrenRetryFrames) {
+  const cv::Mat full = Texture(640, 360, 11);
+  cv::Mat half = full.clone();
+  half.colRange(320, 640).setTo(128);  // the 16 x 9 grid's cells are 40 x 40 px: no cell straddles
+  for (const int retry : {1, 2, 3}) {
+    FeatureTrackerOptions options;
+    options.barren_retry_frames = retry;
+    FeatureTracker tracker(options);
+    // far[f]: live tracks at x >= 360 after frame f, from the vectors of frame f + 1.
+    std::vector<int> far;
+    for (int f = 0; f < 7; ++f) {
+      const std::vector<FlowVector>& vectors = tracker.Track(f < 3 ? half : full);
+      if (f == 0) continue;
+      int n = 0;
+      for (const FlowVector& v : vectors) n += v.p0.x() >= 360.0;
+      far.push_back(n);
+    }
+    const int expected = retry == 2 ? 4 : 3;
+    for (int f = 0; f < expected; ++f) EXPECT_EQ(far[f], 0) << "retry " << retry << " frame " << f;
+    // Then topped up: 7 x 9 cells at a share of 10 (1500 / 144) each, up to 630.
+    EXPECT_GE(far[expected], 400) << "retry " << retry;
+  }
+  FeatureTrackerOptions bad;
+  bad.barren_retry_frames = 0;
+  EXPECT_THROW(bad.Check(), std::invalid_argument);
+}
+
 TEST(FeatureTracker, IgnoreMaskIsRespected) {
   const cv::Mat a = Texture(640, 360, 3);
   cv::Mat ignore = cv::Mat::zeros(360, 640, CV_8U);
