@@ -331,7 +331,7 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
   priority_.clear();
   // The cells to top up, in raster order.
   cell_jobs_.clear();
-  const int detection = detections_++;
+  const std::int64_t detection = detections_++;
   if (cell_retry_at_.size() != cell_count_.size()) cell_retry_at_.assign(cell_count_.size(), 0);
   for (int cy = 0; cy < rows; ++cy) {
     for (int cx = 0; cx < cols; ++cx) {

@@ -253,8 +253,8 @@ class FeatureTracker {
   std::vector<CellJob> cell_jobs_;
   // Detections since the last Reset, and per cell the first one at which it is searched again
   // (barren_retry_frames).
-  int detections_ = 0;
-  std::vector<int> cell_retry_at_;
+  std::int64_t detections_ = 0;
+  std::vector<std::int64_t> cell_retry_at_;
   std::vector<DetectScratch> detect_scratch_;
   std::vector<std::vector<cv::Point2f>> cell_corners_;
   std::vector<cv::Point2f> priority_corners_;
