@@ -76,7 +76,11 @@ void FixDisc(const cv::Point& centre, int radius, unsigned char label, cv::Mat* 
 void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& foreground_seeds,
                             const std::vector<cv::Point>& background_seeds,
                             const MaskRefineOptions& options, MaskRefineScratch* scratch,
-                            cv::Mat* mask) {
+                            cv::Mat* mask, MaskRefineReport* report) {
+  if (report) {
+    report->boxes.clear();
+    report->factors.clear();
+  }
   if (image.empty() || (image.type() != CV_8UC1 && image.type() != CV_8UC3)) {
     throw std::invalid_argument(
         "RefineMaskByAppearance: image must be a non-empty CV_8UC1 or CV_8UC3 image");
@@ -135,6 +139,10 @@ void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& 
     const int factor =
         std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(box.area()) / cap))));
     const cv::Size small((box.width + factor - 1) / factor, (box.height + factor - 1) / factor);
+    if (report) {
+      report->boxes.push_back(box);
+      report->factors.push_back(factor);
+    }
     // The cut's pixel (xs, ys) is the block of full-resolution pixels [xs f, xs f + f) x
     // [ys f, ys f + f) of the box (the last ones clipped to it): the region's where its top-left
     // pixel is (as INTER_NEAREST reduces), the image's block average, and written back to all of
@@ -293,12 +301,17 @@ void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& 
     graph.Solve();
     s.box_cut.resize(static_cast<size_t>(w) * h);
     for (int i = 0; i < w * h; ++i) s.box_cut[i] = graph.IsSourceSide(i);
-    // Each block's label to its full-resolution pixels, OR-ed into the mask.
+    // Each block's label to its full-resolution pixels, OR-ed into the mask (at factor 1 the
+    // cut is the box itself: no division per pixel).
     for (int y = 0; y < box.height; ++y) {
       unsigned char* out = mask->ptr<unsigned char>(box.y + y) + box.x;
       const unsigned char* cut = s.box_cut.data() + static_cast<size_t>(y / factor) * w;
-      for (int x = 0; x < box.width; ++x) {
-        if (cut[x / factor]) out[x] = 255;
+      if (factor == 1) {
+        for (int x = 0; x < box.width; ++x) out[x] |= cut[x] ? 255 : 0;
+      } else {
+        for (int x = 0; x < box.width; ++x) {
+          if (cut[x / factor]) out[x] = 255;
+        }
       }
     }
   }

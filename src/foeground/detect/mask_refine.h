@@ -57,14 +57,22 @@ struct MaskRefineScratch {
   std::vector<unsigned char> box_cut;
 };
 
+// What one call did, per region it re-cut (in label order; regions under min_region_px are
+// kept as they are and not listed).
+struct MaskRefineReport {
+  std::vector<cv::Rect> boxes;  // the box the region was cut in, pixels
+  std::vector<int> factors;     // the reduction: the cut's pixel is a factor x factor block
+};
+
 // Refines `mask` (CV_8UC1, 0 / 255, the size of `image`: CV_8UC1 gray or CV_8UC3 colour) in
 // place as above.
 // `foreground_seeds` (moving tracks) inside a region are fixed foreground of that region;
 // `background_seeds` (static tracks) are fixed background. Pixels no region's box reaches stay
-// background. Throws std::invalid_argument on mismatched sizes or types.
+// background. `report`, if given, is filled as above. Throws std::invalid_argument on
+// mismatched sizes or types.
 void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& foreground_seeds,
                             const std::vector<cv::Point>& background_seeds,
                             const MaskRefineOptions& options, MaskRefineScratch* scratch,
-                            cv::Mat* mask);
+                            cv::Mat* mask, MaskRefineReport* report = nullptr);
 
 }  // namespace foeground

@@ -63,6 +63,27 @@ TEST(RefineMaskByAppearance, CutsTheHullBackToTheObject) {
   EXPECT_LE(Errors(mask, s.object), perimeter) << "before " << before;
 }
 
+// The same cut at full resolution (a box within max_box_px: factor 1, the write-back's own path).
+TEST(RefineMaskByAppearance, BoxesWithinTheBoundAreCutAtFullResolution) {
+  const Scene s = MakeScene(kSize, kCar, {40, 40, 200}, {230, 200, 160}, {90, 90, 90}, 1);
+  cv::Mat mask = BledMask();
+  const int before = Errors(mask, s.object);
+  MaskRefineOptions options;
+  options.max_box_px = options.max_frame_px = 20000;
+  MaskRefineScratch scratch;
+  MaskRefineReport report;
+  RefineMaskByAppearance(s.image, {}, {}, options, &scratch, &mask, &report);
+  ASSERT_EQ(report.factors.size(), 1u);
+  EXPECT_EQ(report.factors[0], 1);
+  EXPECT_LE(report.boxes[0].area(), options.max_box_px);
+  const int perimeter = 2 * (kCar.width + kCar.height);
+  EXPECT_LE(Errors(mask, s.object), perimeter) << "before " << before;
+  // Nothing outside the box is touched.
+  cv::Mat outside = mask.clone();
+  outside(report.boxes[0]).setTo(0);
+  EXPECT_EQ(cv::countNonZero(outside), 0);
+}
+
 TEST(RefineMaskByAppearance, TrimsAHaloOfDiscsAroundTheObject) {
   const Scene s = MakeScene(kSize, kCar, {40, 40, 200}, {230, 200, 160}, {90, 90, 90}, 2);
   cv::Mat mask;
@@ -158,20 +179,19 @@ TEST(RefineMaskByAppearance, ReducedCutIsOffByLessThanOneBlockOnEverySide) {
     MaskRefineOptions options;
     options.max_box_px = 2000;
     options.max_frame_px = 2000;
-    // The box: the halo's bounds grown by margin_px + margin_fraction x its larger side,
-    // clipped to the frame; the factor: the smallest integer that brings it to max_box_px.
-    const cv::Rect bounds = cv::boundingRect(halo);
-    const int margin = options.margin_px + static_cast<int>(options.margin_fraction *
-                                                            std::max(bounds.width, bounds.height));
-    const cv::Rect box = cv::Rect(bounds.x - margin, bounds.y - margin, bounds.width + 2 * margin,
-                                  bounds.height + 2 * margin) &
-                         cv::Rect(0, 0, size.width, size.height);
-    const int factor = static_cast<int>(
-        std::ceil(std::sqrt(static_cast<double>(box.area()) / options.max_box_px)));
-    ASSERT_GE(factor, 3);
     MaskRefineScratch scratch;
+    MaskRefineReport report;
     cv::Mat mask = halo.clone();
-    RefineMaskByAppearance(s.image, {}, {}, options, &scratch, &mask);
+    RefineMaskByAppearance(s.image, {}, {}, options, &scratch, &mask, &report);
+    // One region, cut in one box at a reduction that brings it to at most max_box_px.
+    ASSERT_EQ(report.factors.size(), 1u);
+    const cv::Rect box = report.boxes[0];
+    const int factor = report.factors[0];
+    ASSERT_GE(factor, 3);
+    EXPECT_TRUE(box.contains(cv::boundingRect(halo).tl()));
+    // The smallest integer factor whose blocks bring the box to at most max_box_px of them.
+    EXPECT_LE(box.area(), factor * factor * options.max_box_px);
+    EXPECT_GT(box.area(), (factor - 1) * (factor - 1) * options.max_box_px);
     // Every wrong pixel lies within one block of the true outline.
     cv::Mat near_outline;
     cv::Mat outline = cv::Mat::zeros(size, CV_8UC1);

@@ -127,8 +127,12 @@ void ToGray(const cv::Mat& frame, cv::Mat* gray) {
   }
 }
 
+// Whether two images hold the same pixels: the same buffer with the same geometry does without
+// reading it (the pipeline's usual case, `next` handed back as the next frame), anything else
+// is compared byte for byte.
 bool SamePixels(const cv::Mat& a, const cv::Mat& b) {
   if (a.size() != b.size() || a.type() != b.type()) return false;
+  if (a.data == b.data && a.step == b.step) return true;
   const size_t row_bytes = a.cols * a.elemSize();
   for (int y = 0; y < a.rows; ++y) {
     if (std::memcmp(a.ptr(y), b.ptr(y), row_bytes) != 0) return false;
@@ -159,10 +163,7 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
     // The frame given as `next` (unchanged since, as Process requires) against this one:
     // the same buffer, or byte for byte. Comparing the colour frames, not gray images, keeps the
     // colour conversion (1-2 ms at 1280x720) off this thread when they agree, as they do.
-    begun = ok && (frame.data == ahead_frame_.data
-                       ? frame.size() == ahead_frame_.size() && frame.step == ahead_frame_.step &&
-                             frame.type() == ahead_frame_.type()
-                       : SamePixels(frame, ahead_frame_));
+    begun = ok && SamePixels(frame, ahead_frame_);
     ahead_frame_.release();
     if (begun) {
       std::swap(gray_, ahead_gray_);
