@@ -148,6 +148,7 @@ void GeometricClassifierOptions::Check() const {
     fail("cluster_radius_flow_fraction", "must be a finite value >= 0");
   }
   if (!(cluster_max_radius_px >= 0.0)) fail("cluster_max_radius_px", "must be >= 0");
+  if (!(cluster_radius_metric_m >= 0.0)) fail("cluster_radius_metric_m", "must be >= 0");
   if (!(cluster_flow_tolerance_px >= 0.0)) fail("cluster_flow_tolerance_px", "must be >= 0");
   if (!(cluster_flow_tolerance_rel >= 0.0)) fail("cluster_flow_tolerance_rel", "must be >= 0");
 }
@@ -298,6 +299,7 @@ struct GeometricClassifier::Impl {
     double fast = 0.0;   // radial flow minus the object-depth bound (> 0 = faster than static)
     double sys_fast = 0.0;
     bool has_fast = false;
+    double below = 0.0;  // pixels below the horizon (when a plane is known; else 0)
   };
 
   // Per-track sums of residuals over recent frames (exponentially weighted). A residual below
@@ -432,8 +434,8 @@ struct GeometricClassifier::Impl {
     ev.s_par = noise;
     double z = std::abs(ev.perp) / ev.s_perp;         // direction
     z = std::max(z, std::max(0.0, ev.back) / noise);  // backwards along the radial line
-    if (plane && step > 0.0 &&
-        plane->BelowHorizonPx(camera, p0) > options.ground_min_below_horizon_px) {
+    if (plane) ev.below = plane->BelowHorizonPx(camera, p0);
+    if (plane && step > 0.0 && ev.below > options.ground_min_below_horizon_px) {
       const std::optional<Eigen::Vector2d> g = plane->ExactFlow(camera, p0, step);
       if (g && g->norm() <= max_ground_flow) {
         ev.ground = (1.0 - options.ground_margin) * g->norm() - d_par;
@@ -934,7 +936,7 @@ struct GeometricClassifier::Impl {
         // Near movers' tracks lie far apart: the support radius grows as the link radius of
         // the mask's groups does (cluster_radius_flow_fraction), and not in the fallback.
         if (!unobservable) {
-          radii[k] = std::max(options.support_radius_px, LinkRadius(evidences[movers[k]]));
+          radii[k] = std::max(options.support_radius_px, LinkRadius(evidences[movers[k]], false));
         }
       }
       const double max_radius =
@@ -1038,11 +1040,21 @@ struct GeometricClassifier::Impl {
 
   // Link radius of one moving track for GroupByFlow, pixels: grows with how far its flow is
   // from a static point's (see cluster_radius_flow_fraction).
-  double LinkRadius(const Evidence& ev) const {
+  double LinkRadius(const Evidence& ev, bool metric = true) const {
     double residual = std::max(std::abs(ev.perp), ev.back);
     if (ev.has_ground) residual = std::max(residual, ev.ground);
     if (ev.has_fast) residual = std::max(residual, ev.fast);
-    return std::clamp(options.cluster_radius_flow_fraction * residual, options.cluster_radius_px,
+    double r = options.cluster_radius_flow_fraction * residual;
+    // ... and with the track's size scale (cluster_radius_metric_m): at b pixels below the
+    // horizon the road lies f h / b ahead, where S metres span S b / h pixels. A point above
+    // the road is nearer than the road seen at its pixel, so this is the smaller of the spans:
+    // two tracks of one object that far apart are within S of each other.
+    if (metric && options.cluster_radius_metric_m > 0.0 &&
+        ev.below > options.ground_min_below_horizon_px) {
+      const std::optional<double> h = Height();
+      if (h) r = std::max(r, options.cluster_radius_metric_m * ev.below / *h);
+    }
+    return std::clamp(r, options.cluster_radius_px,
                       std::max(options.cluster_radius_px, options.cluster_max_radius_px));
   }
 

@@ -233,6 +233,19 @@ struct GeometricClassifierOptions {
   // 0.806 -> 0.758.
   double cluster_radius_flow_fraction = 4.0;
   double cluster_max_radius_px = 120.0;
+  // ... and at least the image span of this many metres at the depth of the road seen at the
+  // track's pixel (below the horizon, with a camera height; metres, >= 0; 0 = off), up to
+  // cluster_max_radius_px: a car near us is large in the image whatever its residual, and a
+  // car keeping our speed has almost none. Its few tracks (a dark car's panels have no
+  // corners) lie 40-80 px apart at 14 m, and at a fixed 40 px they split into a left and a
+  // right group with the body between them in neither: on the lead-vehicle scene of synth seed
+  // 2 (960x540) mask F was 0.185. Not for the support rule, whose radius stays as above.
+  // Measured with `compare` on the nine synthetic scenes of seeds 1, 2 and 3 (27 scenes) against
+  // 0: mean mask F 0.736 -> 0.771; lead-vehicle 0.915 / 0.185 / 0.834 -> 0.932 / 0.911 / 0.925;
+  // seed 1's mean 0.784 as before (curve 0.716 -> 0.731, straight 0.802 -> 0.798, crossing
+  // 0.723 -> 0.713). 2.5 m gave 0.777, but the two cars side by side ahead on the Udacity clip
+  // became one object in 28 of its 33 frames after the fifth (at 1.5 m in 2, frames 12-13).
+  double cluster_radius_metric_m = 1.5;
   // Dense pixels count only within this distance of the track-based mask (discs and hulls),
   // full-resolution pixels (0 = anywhere).
   int dense_support_px = 12;

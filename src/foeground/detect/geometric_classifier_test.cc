@@ -566,7 +566,10 @@ TEST(GeometricClassifier, NearObjectsTracksLinkOverTheirSize) {
   const World w(false, false, false, false, false, /*with_overtaking=*/true);
   for (const bool scaled : {true, false}) {
     GeometricClassifierOptions o = SparseOnly();
-    if (!scaled) o.cluster_radius_flow_fraction = 0.0;
+    if (!scaled) {
+      o.cluster_radius_flow_fraction = 0.0;
+      o.cluster_radius_metric_m = 0.0;
+    }
     GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, o);
     std::mt19937 rng(21);
     std::vector<World::Kind> kinds;
@@ -587,6 +590,47 @@ TEST(GeometricClassifier, NearObjectsTracksLinkOverTheirSize) {
     }
     std::printf("[ scaled %d ] overtaking car: %d of 4 tracks in one group\n", scaled, largest);
     EXPECT_EQ(largest, scaled ? 4 : 0);
+  }
+}
+
+// A car keeping about our speed has almost no residual flow, so its link radius stays at
+// cluster_radius_px. Seen by three tracks low on its back (0.35 m above the road, 15 m ahead,
+// 0.75 m apart: 45 px in the image; within the support rule's 50 px, so they keep their
+// labels), no two are within 40 px, and without the metric span no group of three forms: its
+// mask would be three discs or nothing. The span of 1.5 m at the road's depth at their pixels
+// (69 px below the horizon, road 19.6 m ahead: 69 px) links them into one group.
+TEST(GeometricClassifier, ACarsFewTracksLinkOverItsWidthInMetres) {
+  World w;
+  std::vector<World::Point> points;
+  for (const World::Point& p : w.points) {
+    if (p.kind != World::kLead) points.push_back(p);
+  }
+  for (const double x : {-0.75, 0.0, 0.75})
+    points.push_back({{x, w.height - 0.35, 15.0}, World::kLead});
+  w.points = points;
+  for (const double span : {1.5, 0.0}) {
+    GeometricClassifierOptions o = SparseOnly();
+    o.cluster_radius_metric_m = span;
+    GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, o);
+    std::mt19937 rng(23);
+    std::vector<World::Kind> kinds;
+    GeometricReport rep;
+    FrameResult r;
+    for (int t = 1; t <= 10; ++t) r = c.Classify(t, w.Vectors(t, &kinds, &rng), {}, {}, &rep);
+    const Tally tally = Count(r, kinds);
+    ASSERT_EQ(tally.n[World::kLead], 3);
+    ASSERT_EQ(tally.moving[World::kLead], 3) << "span " << span;  // the ground bound finds them
+    int largest = 0;  // the most lead-car tracks in one group's box
+    for (const TrackGroup& g : rep.track_groups) {
+      int in = 0;
+      for (size_t i = 0; i < kinds.size(); ++i) {
+        const cv::Point p(cvRound(r.vectors[i].p1.x()), cvRound(r.vectors[i].p1.y()));
+        in += kinds[i] == World::kLead && (g.box + cv::Size(1, 1)).contains(p);
+      }
+      largest = std::max(largest, in);
+    }
+    std::printf("[ span %.1f ] lead car: %d of 3 tracks in one group\n", span, largest);
+    EXPECT_EQ(largest, span > 0.0 ? 3 : 0);
   }
 }
 

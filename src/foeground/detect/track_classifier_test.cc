@@ -364,8 +364,10 @@ TEST_P(TrackClassifierScenario, MovingVectorFMeasure) {
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, TrackClassifierScenario,
                          // Measured, pooled over the five seeds (geometric causal / offline /
-                         // paper): straight 0.910 / 0.940 / 0.025, lead-vehicle 0.938 / 0.956 /
-                         // 0.105, crossing 0.955 / 0.971 / 0.031, oncoming 0.870 / 0.916 / 0.216.
+                         // paper): straight 0.922 / 0.946 / 0.025, lead-vehicle 0.953 / 0.962 /
+                         // 0.105, crossing 0.955 / 0.971 / 0.031, oncoming 0.874 / 0.918 / 0.216
+                         // (session 12, before the metric link span: 0.910 / 0.940, 0.938 /
+                         // 0.956, 0.955 / 0.971, 0.870 / 0.916).
                          // Seed 3 alone (the only scene before session 8): 0.879, 0.936, 0.952,
                          // 0.876 (session 3: 0.519, 0.692, 0.912, 0.859; since then track sums
                          // survive dropouts, the object extent joins the tops of cars ahead to
@@ -391,10 +393,12 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, TrackClassifierScenario,
 // Track density. Far oncoming cars are found by the object-depth test only, whose bound is as
 // tight as the road track nearest below the car's foot: the denser the tracks near the horizon,
 // the nearer that track. At the scenario tests' 6 tracks per 60 x 60 px cell (864 per frame,
-// one per 600 px^2) oncoming reaches 0.870 causally; from 8 per cell (1152 per frame, one per
+// one per 600 px^2) oncoming reaches 0.874 causally; from 8 per cell (1152 per frame, one per
 // 450 px^2) every scenario is above 0.9 (measured, pooled over the five seeds, causal:
-// 7 per cell 0.916 / 0.905 / 0.967 / 0.900, 8: 0.936 / 0.928 / 0.962 / 0.917, 10: 0.923 /
-// 0.936 / 0.911 / 0.925, 12: 0.935 / 0.928 / 0.937 / 0.915 on straight / lead-vehicle /
+// 8 per cell 0.941 / 0.935 / 0.962 / 0.919, 10: 0.924 / 0.937 / 0.911 / 0.926; in session 12,
+// before the metric link span, 7 per cell 0.916 / 0.905 / 0.967 / 0.900, 8: 0.936 / 0.928 /
+// 0.962 / 0.917, 10: 0.923 / 0.936 / 0.911 / 0.925, 12: 0.935 / 0.928 / 0.937 / 0.915 on
+// straight / lead-vehicle /
 // crossing / oncoming). Much denser still is not better: at 4x the cells (3456 tracks) precision
 // falls (0.839 / 0.877 / 0.818 / 0.921), since the support and object-extent rules, set for
 // grid trackers of about a thousand tracks, find more false company.
@@ -441,7 +445,7 @@ TEST(TrackClassifier, DenserTracksFindMoreOfTheOncomingCars) {
     const SyntheticTracks d = MakeSyntheticTracks("oncoming", 60, 0.2, 0.05, 0.02, seed, 10);
     dense += ScoreResults(Classify(d, DetectionMode::kGeometric, false), d);
   }
-  // Measured 0.774 -> 0.870.
+  // Measured 0.779 -> 0.873 (session 12, before the metric link span: 0.774 -> 0.870).
   EXPECT_GE(dense.Recall(), sparse.Recall() + 0.06);
   EXPECT_GE(dense.Precision(), 0.98);
 }
