@@ -61,6 +61,36 @@ TEST(GroundPlane, ExactFlowEqualsProjectingMovedPoint) {
   EXPECT_NEAR(plane->BelowHorizonPx(c, w.Foe(c)), 0.0, 1e-9);
 }
 
+// BelowHorizonPx is the signed pixel distance to the horizon line, also for a camera with
+// skew and unequal focal lengths: checked against the line through two horizon pixels (points
+// whose ray is parallel to the road), by plain 2D geometry.
+TEST(GroundPlane, BelowHorizonIsThePixelDistanceToTheHorizonLine) {
+  Camera c;
+  c.width = 1280;
+  c.height = 720;
+  c.K << 910, 3.5, 652, 0, 870, 371, 0, 0, 1;
+  GroundPlane plane;
+  plane.normal = Eigen::Vector3d(0.05, 0.98, 0.15).normalized();
+  // Horizon pixels: n . Backproject(u, v) = 0, linear in v for a given u.
+  auto horizon_v = [&](double u) {
+    const double a = plane.normal.dot(c.Backproject({u, 0.0}));
+    const double b = plane.normal.dot(c.Backproject({u, 1.0})) - a;
+    return -a / b;
+  };
+  const Eigen::Vector2d h0(100.0, horizon_v(100.0)), h1(1100.0, horizon_v(1100.0));
+  EXPECT_NEAR(plane.BelowHorizonPx(c, h0), 0.0, 1e-9);
+  EXPECT_NEAR(plane.BelowHorizonPx(c, h1), 0.0, 1e-9);
+  const Eigen::Vector2d along = (h1 - h0).normalized();
+  for (const Eigen::Vector2d p : {Eigen::Vector2d(640, 600), Eigen::Vector2d(30, 200),
+                                  Eigen::Vector2d(1250, 20), Eigen::Vector2d(700, 380)}) {
+    const Eigen::Vector2d r = p - h0;
+    const double distance = std::abs(r.x() * along.y() - r.y() * along.x());
+    EXPECT_NEAR(std::abs(plane.BelowHorizonPx(c, p)), distance, 1e-9) << p.transpose();
+    // Below the horizon (on the road's side: the ray meets the plane) is positive.
+    EXPECT_EQ(plane.BelowHorizonPx(c, p) > 0.0, plane.Intersect(c, p).has_value()) << p.transpose();
+  }
+}
+
 TEST(GroundPlane, ReverseFlowContracts) {
   const Camera c = TestCamera();
   const World w;
