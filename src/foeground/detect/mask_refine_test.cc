@@ -147,7 +147,9 @@ TEST(RefineMaskByAppearance, SeedsFixTheirLabels) {
 }
 
 TEST(RefineMaskByAppearance, LargeBoxesAreCutAtReducedResolution) {
-  // A box of ~24000 px cut at most 2000 px: factor 4; the outline is then off by up to 4 px.
+  // The region's box (the 220 x 140 px halo grown by a quarter of its larger side, clipped to
+  // the frame) is cut at most 2000 px: factor 7 (the report says), so the outline may be off
+  // by a few pixels all round.
   const cv::Rect big(60, 60, 200, 120);
   const Scene s = MakeScene(kSize, big, {40, 40, 200}, {230, 200, 160}, {90, 90, 90}, 5);
   cv::Mat halo;
@@ -156,8 +158,11 @@ TEST(RefineMaskByAppearance, LargeBoxesAreCutAtReducedResolution) {
   options.max_box_px = 2000;
   options.max_frame_px = 2000;
   MaskRefineScratch scratch;
+  MaskRefineReport report;
   cv::Mat mask = halo.clone();
-  RefineMaskByAppearance(s.image, {}, {}, options, &scratch, &mask);
+  RefineMaskByAppearance(s.image, {}, {}, options, &scratch, &mask, &report);
+  ASSERT_EQ(report.factors.size(), 1u);
+  EXPECT_EQ(report.factors[0], 7);
   const int perimeter = 2 * (big.width + big.height);
   EXPECT_LT(Errors(mask, s.object), Errors(halo, s.object) / 2);
   EXPECT_LE(Errors(mask, s.object), 4 * perimeter);

@@ -5,8 +5,6 @@
 #include <random>
 #include <stdexcept>
 
-#include <Eigen/LU>
-
 #include "foeground/estimators/linear_regression.h"
 #include "foeground/estimators/statistics.h"
 
