@@ -282,6 +282,7 @@ void BindOptions(py::module_& m) {
       .def_readwrite("dense_grow_textureless", &G::dense_grow_textureless)
       .def_readwrite("dense_max_road_flow_px", &G::dense_max_road_flow_px)
       .def_readwrite("refine_masks", &G::refine_masks)
+      .def_readwrite("fill_holes", &G::fill_holes)
       .def_readwrite("refine", &G::refine);
 }
 

@@ -187,6 +187,7 @@ struct GeometricClassifier::Impl {
   // frame costs page faults and zeroing (the label image alone is 4 bytes per pixel).
   cv::Mat sparse, sparse_small, support;
   MaskRefineScratch refine_scratch;
+  cv::Mat fill_scratch;  // FillHoles' buffer
   std::vector<cv::Point> refine_background;
   BoxedComponents components;
 
@@ -1033,6 +1034,7 @@ struct GeometricClassifier::Impl {
       RefineMaskByAppearance(colour ? image : gray, moving_points, static_points, options.refine,
                              &refine_scratch, &r.mask);
     }
+    if (options.fill_holes) FillHoles(&r.mask, &fill_scratch);
     Objects(&r);
     rep.timings.masks_ms += watch.LapMs();
     return r;

@@ -305,6 +305,17 @@ struct GeometricClassifierOptions {
   // else the gray one); without dense masks the regions are the tracks' and are kept as they are.
   bool refine_masks = true;
   MaskRefineOptions refine;
+  // The mask's holes are filled (detect/mask_ops.h, FillHoles): background enclosed by a region
+  // is the region's own surface that no test could claim, a car's windows and dark panels (the
+  // colour cut gives glass, as dark as the road, to the background). Last, after the colour
+  // cut, with dense masks or without. Measured with `compare` on the nine synthetic scenes of
+  // seeds 1-3 (27 scenes, 960x540): mean mask F 0.7708 -> 0.7746, no scene down by more than
+  // 0.001 (overtake 0.806 -> 0.819, bumpy seed 3 0.662 -> 0.675, curve seed 3 0.591 -> 0.609);
+  // DAVIS 0.5785 both. On the Udacity clip 5906 pixels more over its 38 frames (at most 866 a
+  // frame), its objects as before; KITTI 51 pixels. The convex hull of each region instead:
+  // 0.7617 (oncoming and overtake up 0.02-0.08, straight, lead-vehicle and crossing down
+  // 0.05-0.07).
+  bool fill_holes = true;
 
   void Check() const;
 };

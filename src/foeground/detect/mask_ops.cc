@@ -1,5 +1,6 @@
 #include "foeground/detect/mask_ops.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include <opencv2/imgproc.hpp>
@@ -49,6 +50,34 @@ void LabelComponentsInBox(const cv::Mat& mask, BoxedComponents* out) {
   for (int c = 1; c < out->count; ++c) {
     out->stats.at<int>(c, cv::CC_STAT_LEFT) += box.x;
     out->stats.at<int>(c, cv::CC_STAT_TOP) += box.y;
+  }
+}
+
+void FillHoles(cv::Mat* mask, cv::Mat* scratch) {
+  if (mask->type() != CV_8UC1) throw std::invalid_argument("FillHoles: 8-bit mask");
+  const cv::Rect box = cv::boundingRect(*mask);
+  if (box.empty()) return;
+  // The box with a one-pixel frame of background, which stands for everything outside the box
+  // (all background, since the box holds every set pixel) and outside the image.
+  const cv::Size padded(box.width + 2, box.height + 2);
+  if (scratch->rows < padded.height || scratch->cols < padded.width) {
+    scratch->create(
+        cv::Size(std::max(scratch->cols, padded.width), std::max(scratch->rows, padded.height)),
+        CV_8UC1);
+  }
+  cv::Mat work = (*scratch)(cv::Rect(0, 0, padded.width, padded.height));
+  work.setTo(0);
+  cv::Mat inner = work(cv::Rect(1, 1, box.width, box.height));
+  (*mask)(box).copyTo(inner);
+  // The outside, and every zero pixel it reaches, becomes 1; what stays 0 is a hole.
+  cv::floodFill(work, cv::Point(0, 0), 1, nullptr, 0, 0, 4);
+  cv::Mat target = (*mask)(box);
+  for (int y = 0; y < box.height; ++y) {
+    const unsigned char* w = inner.ptr<unsigned char>(y);
+    unsigned char* m = target.ptr<unsigned char>(y);
+    for (int x = 0; x < box.width; ++x) {
+      if (w[x] == 0) m[x] = 255;
+    }
   }
 }
 

@@ -42,4 +42,11 @@ struct BoxedComponents {
 // Reuses `out`'s buffers from call to call.
 void LabelComponentsInBox(const cv::Mat& mask, BoxedComponents* out);
 
+// Sets the holes of an 8-bit single-channel mask to 255: every zero pixel from which no path of
+// zero pixels (4-connected, the complement of the regions' 8-connectivity) leads out of the
+// image. Background that reaches the image's edge is not a hole (a region cut by the edge keeps
+// its open side). Works on the mask's non-zero bounding box, padded by one pixel of background;
+// `scratch` is reused from call to call.
+void FillHoles(cv::Mat* mask, cv::Mat* scratch);
+
 }  // namespace foeground

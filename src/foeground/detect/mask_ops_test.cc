@@ -1,6 +1,8 @@
 #include "foeground/detect/mask_ops.h"
 
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -91,6 +93,125 @@ TEST(MaskOps, ComponentsInTheBoxAreTheWholeFramesInTheSameOrder) {
       EXPECT_EQ(wrong, 0) << where;
     }
   }
+}
+
+// The definition, over the whole frame: zero pixels 4-connected to a zero pixel on the image's
+// edge are background; every other zero pixel is a hole.
+cv::Mat FillHolesByDefinition(const cv::Mat& mask) {
+  cv::Mat out = mask.clone();
+  cv::Mat outside = cv::Mat::zeros(mask.size(), CV_8UC1);
+  std::vector<cv::Point> stack;
+  auto push = [&](int x, int y) {
+    if (x < 0 || y < 0 || x >= mask.cols || y >= mask.rows) return;
+    if (mask.at<unsigned char>(y, x) != 0 || outside.at<unsigned char>(y, x)) return;
+    outside.at<unsigned char>(y, x) = 1;
+    stack.emplace_back(x, y);
+  };
+  for (int x = 0; x < mask.cols; ++x) {
+    push(x, 0);
+    push(x, mask.rows - 1);
+  }
+  for (int y = 0; y < mask.rows; ++y) {
+    push(0, y);
+    push(mask.cols - 1, y);
+  }
+  while (!stack.empty()) {
+    const cv::Point p = stack.back();
+    stack.pop_back();
+    push(p.x + 1, p.y);
+    push(p.x - 1, p.y);
+    push(p.x, p.y + 1);
+    push(p.x, p.y - 1);
+  }
+  for (int y = 0; y < mask.rows; ++y) {
+    for (int x = 0; x < mask.cols; ++x) {
+      if (mask.at<unsigned char>(y, x) == 0 && !outside.at<unsigned char>(y, x)) {
+        out.at<unsigned char>(y, x) = 255;
+      }
+    }
+  }
+  return out;
+}
+
+TEST(MaskOps, FillHolesFillsEnclosedBackgroundOnly) {
+  cv::Mat scratch;
+  const cv::Size size(120, 90);
+  // A ring: its inside is filled, its outside is not.
+  cv::Mat ring = cv::Mat::zeros(size, CV_8UC1);
+  ring(cv::Rect(20, 20, 40, 30)).setTo(255);
+  ring(cv::Rect(22, 22, 36, 26)).setTo(0);
+  cv::Mat got = ring.clone();
+  FillHoles(&got, &scratch);
+  EXPECT_EQ(cv::countNonZero(got), 40 * 30);
+  EXPECT_EQ(got.at<unsigned char>(35, 40), 255);
+  EXPECT_EQ(got.at<unsigned char>(10, 10), 0);
+  // The same ring with a one-pixel gap: its inside is background, reached from outside.
+  cv::Mat open = ring.clone();
+  open.at<unsigned char>(20, 40) = 0;
+  open.at<unsigned char>(21, 40) = 0;
+  got = open.clone();
+  FillHoles(&got, &scratch);
+  EXPECT_EQ(cv::countNonZero(got != open), 0);
+  // A gap only across a diagonal (8-connected region, 4-connected background): still closed.
+  cv::Mat diamond = cv::Mat::zeros(size, CV_8UC1);
+  for (int k = 0; k < 10; ++k) {
+    diamond.at<unsigned char>(40 - k, 50 + k) = 255;
+    diamond.at<unsigned char>(30 + k, 60 + k) = 255;
+    diamond.at<unsigned char>(40 + k, 70 - k) = 255;
+    diamond.at<unsigned char>(50 - k, 60 - k) = 255;
+  }
+  got = diamond.clone();
+  FillHoles(&got, &scratch);
+  EXPECT_EQ(got.at<unsigned char>(40, 60), 255);
+  EXPECT_EQ(got.at<unsigned char>(40, 45), 0);
+  // A U standing on the image's bottom edge: its inside opens onto the edge, not a hole.
+  cv::Mat u = cv::Mat::zeros(size, CV_8UC1);
+  u(cv::Rect(10, 60, 4, 30)).setTo(255);
+  u(cv::Rect(30, 60, 4, 30)).setTo(255);
+  u(cv::Rect(10, 60, 24, 4)).setTo(255);
+  got = u.clone();
+  FillHoles(&got, &scratch);
+  EXPECT_EQ(cv::countNonZero(got != u), 0);
+  // A region inside a hole: the ring, the gap around the island and the island are one region.
+  cv::Mat nested = ring.clone();
+  nested(cv::Rect(35, 30, 8, 8)).setTo(128);
+  got = nested.clone();
+  FillHoles(&got, &scratch);
+  EXPECT_EQ(cv::countNonZero(got), 40 * 30);
+  EXPECT_EQ(got.at<unsigned char>(32, 37), 128);  // set pixels keep their value
+  EXPECT_EQ(got.at<unsigned char>(25, 25), 255);
+  // Nothing to do: empty and full masks.
+  cv::Mat empty = cv::Mat::zeros(size, CV_8UC1);
+  FillHoles(&empty, &scratch);
+  EXPECT_EQ(cv::countNonZero(empty), 0);
+  cv::Mat full(size, CV_8UC1, cv::Scalar(255));
+  FillHoles(&full, &scratch);
+  EXPECT_EQ(cv::countNonZero(full), size.area());
+  cv::Mat wrong_type = cv::Mat::zeros(size, CV_32F);
+  EXPECT_THROW(FillHoles(&wrong_type, &scratch), std::invalid_argument);
+}
+
+TEST(MaskOps, FillHolesEqualsTheDefinitionOverTheWholeFrame) {
+  cv::Mat scratch;  // reused across sizes, as the classifier does
+  int with_holes = 0;
+  for (const cv::Size size : {cv::Size(321, 203), cv::Size(64, 48), cv::Size(640, 360)}) {
+    for (unsigned seed = 1; seed <= 40; ++seed) {
+      cv::Mat mask = BlobMask(size, 300 + seed, seed % 7);
+      // Rings and outlines, some cut by the frame's edge, some with gaps.
+      cv::RNG rng(seed);
+      for (int k = 0; k < static_cast<int>(seed % 5); ++k) {
+        const cv::Point c(rng.uniform(-20, size.width + 20), rng.uniform(-20, size.height + 20));
+        cv::circle(mask, c, rng.uniform(3, 40), 255, rng.uniform(1, 4));
+        if (rng.uniform(0, 2)) cv::line(mask, c, c + cv::Point(60, 0), 0, 2);
+      }
+      const cv::Mat want = FillHolesByDefinition(mask);
+      with_holes += cv::countNonZero(want != mask) > 0;
+      FillHoles(&mask, &scratch);
+      EXPECT_EQ(cv::countNonZero(mask != want), 0)
+          << size.width << "x" << size.height << " seed " << seed;
+    }
+  }
+  EXPECT_GT(with_holes, 30);  // the cases do have holes to fill
 }
 
 }  // namespace
