@@ -281,6 +281,8 @@ void BindOptions(py::module_& m) {
       .def_readwrite("dense_grow_seed_min_z", &G::dense_grow_seed_min_z)
       .def_readwrite("dense_grow_textureless", &G::dense_grow_textureless)
       .def_readwrite("dense_max_road_flow_px", &G::dense_max_road_flow_px)
+      .def_readwrite("dense_support_flow_fraction", &G::dense_support_flow_fraction)
+      .def_readwrite("dense_support_max_px", &G::dense_support_max_px)
       .def_readwrite("refine_masks", &G::refine_masks)
       .def_readwrite("fill_holes", &G::fill_holes)
       .def_readwrite("refine", &G::refine);

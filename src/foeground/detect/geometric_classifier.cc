@@ -138,6 +138,10 @@ void GeometricClassifierOptions::Check() const {
   if (dense_grow_intensity_tolerance < 0) fail("dense_grow_intensity_tolerance", "must be >= 0");
   if (!(dense_grow_seed_min_z >= 0.0)) fail("dense_grow_seed_min_z", "must be >= 0");
   if (dense_support_px < 0) fail("dense_support_px", "must be >= 0");
+  if (!(dense_support_flow_fraction >= 0.0) || !std::isfinite(dense_support_flow_fraction)) {
+    fail("dense_support_flow_fraction", "must be finite and >= 0");
+  }
+  if (dense_support_max_px < 0) fail("dense_support_max_px", "must be >= 0");
   if (!(object_depth_band_px >= 0.0)) fail("object_depth_band_px", "must be >= 0");
   if (!(object_depth_margin >= 0.0)) fail("object_depth_margin", "must be >= 0");
   if (!(object_depth_road_tolerance >= 0.0)) fail("object_depth_road_tolerance", "must be >= 0");
@@ -188,6 +192,17 @@ struct GeometricClassifier::Impl {
   cv::Mat sparse, sparse_small, support;
   MaskRefineScratch refine_scratch;
   cv::Mat fill_scratch;  // FillHoles' buffer
+  // Groups whose dense support reaches farther than dense_support_px
+  // (dense_support_flow_fraction): their end points (full-resolution pixels), laid end to end
+  // in `wide_points`, and how far their support reaches.
+  struct WideSupport {
+    size_t begin = 0, end = 0;  // range in wide_points
+    bool hulled = false;        // filled by its hull (else discs of disc_px around its tracks)
+    int disc_px = 0;
+    double reach_px = 0.0;
+  };
+  std::vector<WideSupport> wide_support;
+  std::vector<cv::Point> wide_points, wide_scaled, wide_hull;
   std::vector<cv::Point> refine_background;
   BoxedComponents components;
 
@@ -981,6 +996,8 @@ struct GeometricClassifier::Impl {
     // Masks and objects.
     sparse.create(size, CV_8UC1);
     sparse.setTo(0);
+    wide_support.clear();
+    wide_points.clear();
     std::vector<cv::Point> moving_points;
     std::vector<bool> grows;  // per moving point: whether a dense region grows from it
     for (size_t i = 0; i < n; ++i) {
@@ -1018,6 +1035,7 @@ struct GeometricClassifier::Impl {
         const cv::Mat k =
             cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * reach + 1, 2 * reach + 1});
         DilateNearSetPixels(sparse_small, k, &support);
+        AddWideSupport(small_size);
         cv::bitwise_and(moving_small, support, moving_small);
       }
       cv::resize(moving_small, r.mask, size, 0, 0, cv::INTER_NEAREST);
@@ -1038,6 +1056,32 @@ struct GeometricClassifier::Impl {
     Objects(&r);
     rep.timings.masks_ms += watch.LapMs();
     return r;
+  }
+
+  // The support of the groups in wide_support, at the dense resolution (`small`), OR-ed into
+  // `support`: a hulled group's hull grown by its reach (a closed polyline of that half-width,
+  // whose round ends make it the hull's Minkowski sum with a disc), a group of discs its discs
+  // grown by its reach.
+  void AddWideSupport(cv::Size small) {
+    const double sx = small.width / static_cast<double>(size.width);
+    const double sy = small.height / static_cast<double>(size.height);
+    for (const WideSupport& w : wide_support) {
+      const int reach = std::max(1, static_cast<int>(std::lround(w.reach_px * sx)));
+      wide_scaled.clear();
+      for (size_t k = w.begin; k < w.end; ++k) {
+        wide_scaled.emplace_back(cvRound(wide_points[k].x * sx), cvRound(wide_points[k].y * sy));
+      }
+      if (w.hulled) {
+        cv::convexHull(wide_scaled, wide_hull);
+        cv::fillConvexPoly(support, wide_hull, 255);
+        const cv::Point* pts = wide_hull.data();
+        const int npts = static_cast<int>(wide_hull.size());
+        cv::polylines(support, &pts, &npts, 1, true, 255, 2 * reach + 1);
+      } else {
+        const int r = reach + static_cast<int>(std::lround(w.disc_px * sx));
+        for (const cv::Point& p : wide_scaled) cv::circle(support, p, r, 255, cv::FILLED);
+      }
+    }
   }
 
   // Link radius of one moving track for GroupByFlow, pixels: grows with how far its flow is
@@ -1121,7 +1165,22 @@ struct GeometricClassifier::Impl {
         dy.push_back(derotated[i].y());
       }
       const bool hulled = options.hull_min_tracks > 0 && size >= options.hull_min_tracks;
-      const int radius = DiscRadius(hulled, std::hypot(Median(dx), Median(dy)));
+      const double derotated_flow = std::hypot(Median(dx), Median(dy));
+      const int radius = DiscRadius(hulled, derotated_flow);
+      if (scale_links && options.dense_support_flow_fraction > 0.0) {
+        const double reach = std::min<double>(options.dense_support_max_px,
+                                              options.dense_support_flow_fraction * derotated_flow);
+        if (reach > options.dense_support_px) {
+          WideSupport w;
+          w.begin = wide_points.size();
+          wide_points.insert(wide_points.end(), points.begin(), points.end());
+          w.end = wide_points.size();
+          w.hulled = hulled;
+          w.disc_px = radius;
+          w.reach_px = reach;
+          wide_support.push_back(w);
+        }
+      }
       if (radius > 0) {
         for (const cv::Point& p : points) cv::circle(sparse, p, radius, 255, cv::FILLED);
       }

@@ -249,6 +249,22 @@ struct GeometricClassifierOptions {
   // Dense pixels count only within this distance of the track-based mask (discs and hulls),
   // full-resolution pixels (0 = anywhere).
   int dense_support_px = 12;
+  // ... and within dense_support_flow_fraction x its de-rotated flow (median over its tracks,
+  // pixels per frame) of a group of moving tracks, up to dense_support_max_px (full-resolution
+  // pixels; fraction >= 0, 0 = off; max >= 0); not in the unobservable-translation fallback. A
+  // near car passing or coming at us flows fast and its textureless panels carry no track (the
+  // passing car of `overtake`: none on its front half), so its mask stopped 12 px past its
+  // tracks; DIS's flow there is the car's and distinct from the background's. A car keeping
+  // our speed flows little and keeps 12 px: the background around it flows as little, and DIS
+  // spreads the car into it. Measured with `compare` on the 27 synthetic scenes of seeds 1-3:
+  // mean mask F 0.7746 -> 0.7829 (overtake 0.819 / 0.853 / 0.812 -> 0.850 / 0.877 / 0.825,
+  // bumpy +0.005 to +0.03, oncoming +0.01 to +0.03; straight, lead-vehicle, crossing as before),
+  // DAVIS as before; the Udacity clip and KITTI within 100 and 1400 pixels over all frames.
+  // At 4: 0.7847, but on the Udacity clip the guard rail between the two cars joined (frame 25).
+  // A fixed 40 / 80 px for every group instead: 0.7789 / 0.7811 without the hole filling, DAVIS
+  // 0.578 -> 0.490 / 0.452 and the Udacity cars merged.
+  double dense_support_flow_fraction = 2.0;
+  int dense_support_max_px = 80;
   // Objects smaller than this (full-resolution pixels) are dropped (>= 0) ...
   int min_object_area_px = 600;
   // ... except where the object's size is known in metres: with a camera height, a region whose

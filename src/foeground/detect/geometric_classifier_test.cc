@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -752,6 +753,10 @@ TEST(GeometricClassifier, RejectsBadMaskOptions) {
       {"mask_radius_flow_fraction", [](O* o) { o->mask_radius_flow_fraction = std::nan(""); }},
       {"mask_max_radius_px", [](O* o) { o->mask_max_radius_px = -1; }},
       {"dense_grow_seed_min_z", [](O* o) { o->dense_grow_seed_min_z = -1.0; }},
+      {"dense_support_flow_fraction", [](O* o) { o->dense_support_flow_fraction = -1.0; }},
+      {"dense_support_flow_fraction",
+       [](O* o) { o->dense_support_flow_fraction = std::numeric_limits<double>::infinity(); }},
+      {"dense_support_max_px", [](O* o) { o->dense_support_max_px = -1; }},
       {"min_object_area_m2", [](O* o) { o->min_object_area_m2 = -1.0; }},
       {"object_metric_max_distance_m", [](O* o) { o->object_metric_max_distance_m = 0.0; }},
       {"max_foe_sigma_px", [](O* o) { o->max_foe_sigma_px = 0.0; }},

@@ -1,5 +1,6 @@
 #include "foeground/detect/pipeline.h"
 
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -112,6 +113,27 @@ TEST(Pipeline, AppearanceRefinementRaisesMaskPrecisionAndF) {
     EXPECT_GT(with.Precision(), without.Precision() + 0.05)
         << scenario << ": " << with.Precision() << " vs " << without.Precision();
   }
+}
+
+// The passing car of `overtake` is near and large, and its textureless front half carries no
+// track: its mask is the hull of the rear tracks unless the dense pixels may reach past them.
+// Around a fast-flowing group they may (dense_support_flow_fraction), and the holes the colour
+// cut leaves in the car (its windows) are filled (fill_holes). Measured here (640x360, 30
+// frames): mask F 0.862, with the 12 px support only 0.822, with the holes left 0.854; about
+// half of each gain is asserted.
+TEST(Pipeline, FastGroupsDenseSupportAndFilledHolesCoverANearCar) {
+  const synth::SynthSequence seq = SmallSequence("overtake", 30);
+  PipelineOptions on;
+  PipelineOptions narrow = on;
+  narrow.geometric.dense_support_flow_fraction = 0.0;
+  PipelineOptions holes = on;
+  holes.geometric.fill_holes = false;
+  const Coverage with = RunPipeline(seq, on), without = RunPipeline(seq, narrow),
+                 unfilled = RunPipeline(seq, holes);
+  std::printf("[ overtake ] F %.4f, narrow support %.4f, holes left %.4f\n", with.F(), without.F(),
+              unfilled.F());
+  EXPECT_GT(with.F(), without.F() + 0.02) << with.F() << " vs " << without.F();
+  EXPECT_GT(with.F(), unfilled.F() + 0.003) << with.F() << " vs " << unfilled.F();
 }
 
 // Everything a FrameResult says, compared exactly; "" when equal, else the first difference.
