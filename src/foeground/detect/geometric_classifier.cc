@@ -193,8 +193,9 @@ struct GeometricClassifier::Impl {
   MaskRefineScratch refine_scratch;
   cv::Mat fill_scratch;  // FillHoles' buffer
   // Groups whose dense support reaches farther than dense_support_px
-  // (dense_support_flow_fraction): their end points (full-resolution pixels), laid end to end
-  // in `wide_points`, and how far their support reaches.
+  // (dense_support_flow_fraction): their hull's corners, or their tracks' end points for a
+  // group of discs (full-resolution pixels), laid end to end in `wide_points`, and how far
+  // their support reaches.
   struct WideSupport {
     size_t begin = 0, end = 0;  // range in wide_points
     bool hulled = false;        // filled by its hull (else discs of disc_px around its tracks)
@@ -202,7 +203,7 @@ struct GeometricClassifier::Impl {
     double reach_px = 0.0;
   };
   std::vector<WideSupport> wide_support;
-  std::vector<cv::Point> wide_points, wide_scaled, wide_hull;
+  std::vector<cv::Point> wide_points, wide_scaled;
   std::vector<cv::Point> refine_background;
   BoxedComponents components;
 
@@ -1061,7 +1062,8 @@ struct GeometricClassifier::Impl {
   // The support of the groups in wide_support, at the dense resolution (`small`), OR-ed into
   // `support`: a hulled group's hull grown by its reach (a closed polyline of that half-width,
   // whose round ends make it the hull's Minkowski sum with a disc), a group of discs its discs
-  // grown by its reach.
+  // grown by its reach. The hull is the full-resolution one, scaled (scaling keeps it convex
+  // up to the rounding of its corners).
   void AddWideSupport(cv::Size small) {
     const double sx = small.width / static_cast<double>(size.width);
     const double sy = small.height / static_cast<double>(size.height);
@@ -1072,10 +1074,9 @@ struct GeometricClassifier::Impl {
         wide_scaled.emplace_back(cvRound(wide_points[k].x * sx), cvRound(wide_points[k].y * sy));
       }
       if (w.hulled) {
-        cv::convexHull(wide_scaled, wide_hull);
-        cv::fillConvexPoly(support, wide_hull, 255);
-        const cv::Point* pts = wide_hull.data();
-        const int npts = static_cast<int>(wide_hull.size());
+        cv::fillConvexPoly(support, wide_scaled, 255);
+        const cv::Point* pts = wide_scaled.data();
+        const int npts = static_cast<int>(wide_scaled.size());
         cv::polylines(support, &pts, &npts, 1, true, 255, 2 * reach + 1);
       } else {
         const int r = reach + static_cast<int>(std::lround(w.disc_px * sx));
@@ -1167,13 +1168,16 @@ struct GeometricClassifier::Impl {
       const bool hulled = options.hull_min_tracks > 0 && size >= options.hull_min_tracks;
       const double derotated_flow = std::hypot(Median(dx), Median(dy));
       const int radius = DiscRadius(hulled, derotated_flow);
+      if (hulled) cv::convexHull(points, hull);
       if (scale_links && options.dense_support_flow_fraction > 0.0) {
         const double reach = std::min<double>(options.dense_support_max_px,
                                               options.dense_support_flow_fraction * derotated_flow);
         if (reach > options.dense_support_px) {
+          // A hulled group's support grows from its hull, a group of discs' from its tracks.
+          const std::vector<cv::Point>& shape = hulled ? hull : points;
           WideSupport w;
           w.begin = wide_points.size();
-          wide_points.insert(wide_points.end(), points.begin(), points.end());
+          wide_points.insert(wide_points.end(), shape.begin(), shape.end());
           w.end = wide_points.size();
           w.hulled = hulled;
           w.disc_px = radius;
@@ -1189,10 +1193,7 @@ struct GeometricClassifier::Impl {
       group.num_tracks = size;
       group.median_flow = {Median(fx), Median(fy)};
       track_groups->push_back(group);
-      if (hulled) {
-        cv::convexHull(points, hull);
-        cv::fillConvexPoly(sparse, hull, 255);
-      }
+      if (hulled) cv::fillConvexPoly(sparse, hull, 255);
     }
   }
 

@@ -259,7 +259,8 @@ struct GeometricClassifierOptions {
   // spreads the car into it. Measured with `compare` on the 27 synthetic scenes of seeds 1-3:
   // mean mask F 0.7746 -> 0.7829 (overtake 0.819 / 0.853 / 0.812 -> 0.850 / 0.877 / 0.825,
   // bumpy +0.005 to +0.03, oncoming +0.01 to +0.03; straight, lead-vehicle, crossing as before),
-  // DAVIS as before; the Udacity clip and KITTI within 100 and 1400 pixels over all frames.
+  // DAVIS as before; the masks of the Udacity clip differ by 171 pixels over its 38 frames,
+  // KITTI's by 1890 over 29, their objects as before.
   // At 4: 0.7847, but on the Udacity clip the guard rail between the two cars joined (frame 25).
   // A fixed 40 / 80 px for every group instead: 0.7789 / 0.7811 without the hole filling, DAVIS
   // 0.578 -> 0.490 / 0.452 and the Udacity cars merged.
