@@ -1006,7 +1006,12 @@ struct GeometricClassifier::Impl {
       moving_points.emplace_back(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
       grows.push_back(evidences[i].z >= options.dense_grow_seed_min_z);
     }
-    FillTrackClusters(vectors, d, evidences, r.labels, !unobservable, &rep.track_groups);
+    // The wide dense support is used only where the dense support is (below), and only when the
+    // translation is observable; the shapes are not collected otherwise.
+    const bool collect_wide = options.dense && options.dense_support_px > 0 && !ego.stationary &&
+                              !unobservable && options.dense_support_flow_fraction > 0.0;
+    FillTrackClusters(vectors, d, evidences, r.labels, !unobservable, collect_wide,
+                      &rep.track_groups);
     rep.timings.masks_ms = watch.LapMs();
     const bool have_dense = options.dense && !gray.empty() && scored &&
                             Dense(prev_gray, gray, ego, background_H, flow_noise,
@@ -1126,12 +1131,13 @@ struct GeometricClassifier::Impl {
   // hull_min_tracks is filled by its convex hull. Cars, buses, cyclists and pedestrians are close
   // to convex in the image; the hull never reaches beyond the outermost moving tracks.
   // The discs around a hulled group's tracks scale with its de-rotated flow (see
-  // mask_radius_flow_fraction): `derotated` is each vector's de-rotated flow.
+  // mask_radius_flow_fraction): `derotated` is each vector's de-rotated flow. With
+  // `collect_wide`, the groups whose dense support reaches farther are kept in wide_support.
   void FillTrackClusters(const std::vector<FlowVector>& vectors,
                          const std::vector<Eigen::Vector2d>& derotated,
                          const std::vector<Evidence>& evidences,
                          const std::vector<VectorLabel>& labels, bool scale_links,
-                         std::vector<TrackGroup>* track_groups) {
+                         bool collect_wide, std::vector<TrackGroup>* track_groups) {
     std::vector<size_t> movers;
     for (size_t i = 0; i < vectors.size(); ++i) {
       if (labels[i] == VectorLabel::kMoving) movers.push_back(i);
@@ -1169,7 +1175,7 @@ struct GeometricClassifier::Impl {
       const double derotated_flow = std::hypot(Median(dx), Median(dy));
       const int radius = DiscRadius(hulled, derotated_flow);
       if (hulled) cv::convexHull(points, hull);
-      if (scale_links && options.dense_support_flow_fraction > 0.0) {
+      if (collect_wide) {
         const double reach = std::min<double>(options.dense_support_max_px,
                                               options.dense_support_flow_fraction * derotated_flow);
         if (reach > options.dense_support_px) {
