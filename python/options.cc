@@ -270,6 +270,8 @@ void BindOptions(py::module_& m) {
       .def_readwrite("mask_radius_flow_fraction", &G::mask_radius_flow_fraction)
       .def_readwrite("mask_max_radius_px", &G::mask_max_radius_px)
       .def_readwrite("cluster_radius_metric_m", &G::cluster_radius_metric_m)
+      .def_readwrite("cluster_expansion", &G::cluster_expansion)
+      .def_readwrite("cluster_expansion_min_flow_px", &G::cluster_expansion_min_flow_px)
       .def_readwrite("min_object_area_px", &G::min_object_area_px)
       .def_readwrite("min_object_area_m2", &G::min_object_area_m2)
       .def_readwrite("object_metric_max_distance_m", &G::object_metric_max_distance_m)

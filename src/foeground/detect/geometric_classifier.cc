@@ -36,6 +36,9 @@ double IoU(const cv::Rect& a, const cv::Rect& b) {
   return uni > 0 ? inter / uni : 0.0;
 }
 
+struct Expansion;
+bool Expands(const Expansion& e, size_t a, size_t b, double tol_px, double tol_rel);
+
 // Single linkage over points closer than a link radius whose flows differ by less than
 // tol_px + tol_rel x the larger flow: one rigid object moves coherently, two neighbouring ones
 // rarely alike. The link radius of a pair is the larger of its two points' `link_radius`
@@ -43,10 +46,29 @@ double IoU(const cv::Rect& a, const cv::Rect& b) {
 // member indices (into `points`). Candidate pairs come from a grid (O(n + pairs), not all n^2
 // pairs), visited in the order the all-pairs loop would (a ascending, then b > a ascending):
 // the same unions, the same roots.
+//
+// With `expansion`, a pair whose flows differ by more than that may still link, as parts of one
+// object at one depth coming closer or drawing away: the de-rotated flow of such an object is
+// an expansion (contraction) about the FOE, d = tau (p - FOE) with one rate tau, so across it
+// the flow varies in proportion to the distance between its points, and the pair links when
+// |d_a - d_b - tau_ab (p_a - p_b)| is within tol_px + tol_rel x the larger de-rotated flow
+// (tau_ab the mean of the two points' own rates, which must have one sign; p at frame t - 1,
+// undistorted). A near car is large in the image and its few tracks lie far apart: at
+// 100 px/frame, two of its tracks 100 px apart flow 40 px differently, beyond the plain test.
+// Only pairs whose de-rotated flows both reach expansion->min_flow_px: slower, the rates are
+// noisy (the FOE's error, the rotation's) and the plain test suffices.
+struct Expansion {
+  std::vector<Eigen::Vector2d> positions;  // undistorted, frame t - 1 (pixels)
+  std::vector<Eigen::Vector2d> flows;      // de-rotated (pixels per frame)
+  std::vector<double> tau;                 // radial flow / distance from the FOE (per frame)
+  double min_flow_px = 0.0;
+};
+
 std::unordered_map<int, std::vector<size_t>> GroupByFlow(const std::vector<Eigen::Vector2d>& points,
                                                          const std::vector<Eigen::Vector2d>& flows,
                                                          const std::vector<double>& link_radius,
-                                                         double tol_px, double tol_rel) {
+                                                         double tol_px, double tol_rel,
+                                                         const Expansion* expansion = nullptr) {
   const size_t m = points.size();
   std::unordered_map<int, std::vector<size_t>> groups;
   if (m == 0) return groups;
@@ -66,12 +88,25 @@ std::unordered_map<int, std::vector<size_t>> GroupByFlow(const std::vector<Eigen
       const double r = std::max(link_radius[a], link_radius[b]);
       if ((points[a] - points[b]).squaredNorm() > r * r) continue;
       const double tol = tol_px + tol_rel * std::max(flows[a].norm(), flows[b].norm());
-      if ((flows[a] - flows[b]).norm() > tol) continue;
+      if ((flows[a] - flows[b]).norm() > tol &&
+          !(expansion && Expands(*expansion, a, b, tol_px, tol_rel))) {
+        continue;
+      }
       parent[find(static_cast<int>(a))] = find(static_cast<int>(b));
     }
   }
   for (size_t a = 0; a < m; ++a) groups[find(static_cast<int>(a))].push_back(a);
   return groups;
+}
+
+bool Expands(const Expansion& e, size_t a, size_t b, double tol_px, double tol_rel) {
+  const double ta = e.tau[a], tb = e.tau[b];
+  if (!(ta * tb > 0.0)) return false;
+  const double fa = e.flows[a].norm(), fb = e.flows[b].norm();
+  if (std::min(fa, fb) < e.min_flow_px) return false;
+  const Eigen::Vector2d residual =
+      e.flows[a] - e.flows[b] - 0.5 * (ta + tb) * (e.positions[a] - e.positions[b]);
+  return residual.norm() <= tol_px + tol_rel * std::max(fa, fb);
 }
 
 }  // namespace
@@ -142,6 +177,9 @@ void GeometricClassifierOptions::Check() const {
     fail("dense_support_flow_fraction", "must be finite and >= 0");
   }
   if (dense_support_max_px < 0) fail("dense_support_max_px", "must be >= 0");
+  if (!(cluster_expansion_min_flow_px >= 0.0)) {
+    fail("cluster_expansion_min_flow_px", "must be >= 0");
+  }
   if (!(object_depth_band_px >= 0.0)) fail("object_depth_band_px", "must be >= 0");
   if (!(object_depth_margin >= 0.0)) fail("object_depth_margin", "must be >= 0");
   if (!(object_depth_road_tolerance >= 0.0)) fail("object_depth_road_tolerance", "must be >= 0");
@@ -1010,8 +1048,8 @@ struct GeometricClassifier::Impl {
     // translation is observable; the shapes are not collected otherwise.
     const bool collect_wide = options.dense && options.dense_support_px > 0 && !ego.stationary &&
                               !unobservable && options.dense_support_flow_fraction > 0.0;
-    FillTrackClusters(vectors, d, evidences, r.labels, !unobservable, collect_wide,
-                      &rep.track_groups);
+    FillTrackClusters(vectors, d, evidences, r.labels, !unobservable, collect_wide, p0,
+                      scored && !ego.stationary ? ego.foe : std::nullopt, &rep.track_groups);
     rep.timings.masks_ms = watch.LapMs();
     const bool have_dense = options.dense && !gray.empty() && scored &&
                             Dense(prev_gray, gray, ego, background_H, flow_noise,
@@ -1133,11 +1171,16 @@ struct GeometricClassifier::Impl {
   // The discs around a hulled group's tracks scale with its de-rotated flow (see
   // mask_radius_flow_fraction): `derotated` is each vector's de-rotated flow. With
   // `collect_wide`, the groups whose dense support reaches farther are kept in wide_support.
+  // With a FOE (`foe`, undistorted, as `ideal_p0`, the vectors' undistorted starts) and
+  // cluster_expansion, tracks also link as parts of one object that comes closer or draws away
+  // (see GroupByFlow).
   void FillTrackClusters(const std::vector<FlowVector>& vectors,
                          const std::vector<Eigen::Vector2d>& derotated,
                          const std::vector<Evidence>& evidences,
                          const std::vector<VectorLabel>& labels, bool scale_links,
-                         bool collect_wide, std::vector<TrackGroup>* track_groups) {
+                         bool collect_wide, const std::vector<Eigen::Vector2d>& ideal_p0,
+                         const std::optional<Eigen::Vector2d>& foe,
+                         std::vector<TrackGroup>* track_groups) {
     std::vector<size_t> movers;
     for (size_t i = 0; i < vectors.size(); ++i) {
       if (labels[i] == VectorLabel::kMoving) movers.push_back(i);
@@ -1149,8 +1192,21 @@ struct GeometricClassifier::Impl {
       flows[a] = vectors[movers[a]].p1 - vectors[movers[a]].p0;
       radii[a] = scale_links ? LinkRadius(evidences[movers[a]]) : options.cluster_radius_px;
     }
-    std::unordered_map<int, std::vector<size_t>> groups = GroupByFlow(
-        ends, flows, radii, options.cluster_flow_tolerance_px, options.cluster_flow_tolerance_rel);
+    Expansion expansion;
+    const bool expand = options.cluster_expansion && foe && scale_links;
+    if (expand) {
+      expansion.min_flow_px = options.cluster_expansion_min_flow_px;
+      for (size_t i : movers) {
+        const Eigen::Vector2d r = ideal_p0[i] - *foe;
+        expansion.positions.push_back(ideal_p0[i]);
+        expansion.flows.push_back(derotated[i]);
+        expansion.tau.push_back(r.squaredNorm() > 1.0 ? derotated[i].dot(r) / r.squaredNorm()
+                                                      : 0.0);
+      }
+    }
+    std::unordered_map<int, std::vector<size_t>> groups =
+        GroupByFlow(ends, flows, radii, options.cluster_flow_tolerance_px,
+                    options.cluster_flow_tolerance_rel, expand ? &expansion : nullptr);
     for (auto& [root, members] : groups) {
       for (size_t& k : members) k = movers[k];  // -> vector indices
     }

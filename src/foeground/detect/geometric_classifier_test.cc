@@ -594,6 +594,86 @@ TEST(GeometricClassifier, NearObjectsTracksLinkOverTheirSize) {
   }
 }
 
+// A near car passing us fast (its back 4 m ahead at frame 0, drawing away at twice our speed
+// relative to us: 1.11 m per frame), seen by six tracks on its back, 0.6 m apart and 0.5 and
+// 1.1 m above the road (105 px apart in the image). Its de-rotated flow is a contraction about
+// the FOE, d = tau (p - FOE), tau = -0.22 per frame: 44-110 px per frame, and 29-30 px apart
+// between neighbouring tracks, beyond the plain test's 1.5 + 0.25 x the larger flow (17-29 px
+// for those pairs): the plain test forms no group of three (mask_min_tracks), so the car would
+// have no hull and no region. The expansion test (cluster_expansion) links all six: what one
+// contraction explains is within noise of their flow differences.
+TEST(GeometricClassifier, ANearCarsTracksLinkByOneExpansion) {
+  World w;
+  std::vector<World::Point> points;
+  for (const World::Point& p : w.points) {
+    if (p.kind == World::kRoad) points.push_back(p);
+  }
+  for (const double x : {-2.0, -1.4, -0.8}) {
+    for (const double up : {0.5, 1.1}) points.push_back({{x, w.height - up, 4.0}, World::kFar});
+  }
+  w.points = points;
+  // The six points move with the passing car: kFar is static in World, so the vectors are made
+  // here, the car's points at 3x our speed.
+  auto vectors = [&](std::vector<bool>* car, std::mt19937* rng) {
+    std::normal_distribution<double> noise(0.0, 0.2);
+    std::vector<FlowVector> v;
+    car->clear();
+    for (size_t i = 0; i < w.points.size(); ++i) {
+      const World::Point& p = w.points[i];
+      const bool on_car = p.kind == World::kFar;
+      const double ahead = on_car ? 3.0 * w.Step() : 0.0;
+      auto project = [&](int t) -> std::optional<Eigen::Vector2d> {
+        const Eigen::Vector3d X = p.X + Eigen::Vector3d(0, 0, ahead * t - w.Step() * t);
+        if (X.z() < 1.0) return std::nullopt;
+        const Eigen::Vector2d px = (w.camera.K * X).hnormalized();
+        if (px.x() < 0 || px.y() < 0 || px.x() >= 1280 || px.y() >= 720) return std::nullopt;
+        return px;
+      };
+      const auto a = project(0), b = project(1);
+      if (!a || !b) continue;
+      FlowVector f;
+      f.track_id = static_cast<std::int64_t>(i);
+      f.p0 = *a + Eigen::Vector2d(noise(*rng), noise(*rng));
+      f.p1 = *b + Eigen::Vector2d(noise(*rng), noise(*rng));
+      v.push_back(f);
+      car->push_back(on_car);
+    }
+    return v;
+  };
+  for (const bool expansion : {true, false}) {
+    GeometricClassifierOptions o = SparseOnly();
+    o.cluster_expansion = expansion;
+    GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, o);
+    std::mt19937 rng(25);
+    std::vector<bool> car;
+    GeometricReport rep;
+    const FrameResult r = c.Classify(1, vectors(&car, &rng), {}, {}, &rep);
+    ASSERT_TRUE(r.foe.has_value());
+    int n = 0, moving = 0;
+    for (size_t i = 0; i < car.size(); ++i) {
+      n += car[i];
+      moving += car[i] && r.labels[i] == VectorLabel::kMoving;
+    }
+    ASSERT_EQ(n, 6);
+    ASSERT_EQ(moving, 6) << "expansion " << expansion;  // flowing toward the FOE
+    int largest = 0;                                    // the most car tracks in one group's box
+    for (const TrackGroup& g : rep.track_groups) {
+      int in = 0;
+      for (size_t i = 0; i < car.size(); ++i) {
+        const cv::Point p(cvRound(r.vectors[i].p1.x()), cvRound(r.vectors[i].p1.y()));
+        in += car[i] && (g.box + cv::Size(1, 1)).contains(p);
+      }
+      largest = std::max(largest, in);
+    }
+    std::printf("[ expansion %d ] passing car: %d of 6 tracks in one group\n", expansion, largest);
+    if (expansion) {
+      EXPECT_EQ(largest, 6);
+    } else {
+      EXPECT_LT(largest, 6);
+    }
+  }
+}
+
 // A car keeping about our speed has almost no residual flow, so its link radius stays at
 // cluster_radius_px. Seen by three tracks low on its back (0.35 m above the road, 15 m ahead,
 // 0.75 m apart: 45 px in the image; within the support rule's 50 px, so they keep their
@@ -763,6 +843,9 @@ TEST(GeometricClassifier, RejectsBadMaskOptions) {
       {"cluster_radius_px", [](O* o) { o->cluster_radius_px = 0.0; }},
       {"cluster_radius_flow_fraction", [](O* o) { o->cluster_radius_flow_fraction = -1.0; }},
       {"cluster_max_radius_px", [](O* o) { o->cluster_max_radius_px = -1.0; }},
+      {"cluster_expansion_min_flow_px", [](O* o) { o->cluster_expansion_min_flow_px = -1.0; }},
+      {"cluster_expansion_min_flow_px",
+       [](O* o) { o->cluster_expansion_min_flow_px = std::nan(""); }},
       {"support_radius_px", [](O* o) { o->support_radius_px = 0.0; }},
       {"still_min_frames", [](O* o) { o->still_min_frames = -1; }},
       {"still_max_displacement_px", [](O* o) { o->still_max_displacement_px = 0.0; }},
