@@ -218,7 +218,8 @@ struct GeometricClassifierOptions {
   // >= 0). A near oncoming or passing car is large in the image, its few tracks lie far apart,
   // and its flow varies across it by tens of pixels: the plain test split it into fragments
   // (the hull of each) or single discs. Only when the translation is observable (not in the
-  // fallback) and the vehicle moves; the labels do not change. Measured on the 27 synthetic
+  // fallback) and the vehicle moves; a frame's labels do not change (the tracker's attention
+  // boxes, which follow the groups, do). Measured on the 27 synthetic
   // scenes (seeds 1-3, run + eval) against off: mean mask F 0.7829 -> 0.7876, no scene down
   // (oncoming seed 3 0.640 -> 0.711, curve 0.734 / 0.749 / 0.618 -> 0.742 / 0.754 / 0.636,
   // bumpy seed 3 0.708 -> 0.727); Udacity and KITTI objects unchanged. With frame-t positions
