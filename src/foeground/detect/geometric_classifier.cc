@@ -36,27 +36,16 @@ double IoU(const cv::Rect& a, const cv::Rect& b) {
   return uni > 0 ? inter / uni : 0.0;
 }
 
-struct Expansion;
-bool Expands(const Expansion& e, size_t a, size_t b, double tol_px, double tol_rel);
-
-// Single linkage over points closer than a link radius whose flows differ by less than
-// tol_px + tol_rel x the larger flow: one rigid object moves coherently, two neighbouring ones
-// rarely alike. The link radius of a pair is the larger of its two points' `link_radius`
-// (pixels, > 0; see GeometricClassifierOptions::cluster_radius_flow_fraction). Returns root ->
-// member indices (into `points`). Candidate pairs come from a grid (O(n + pairs), not all n^2
-// pairs), visited in the order the all-pairs loop would (a ascending, then b > a ascending):
-// the same unions, the same roots.
-//
-// With `expansion`, a pair whose flows differ by more than that may still link, as parts of one
-// object at one depth coming closer or drawing away: the de-rotated flow of such an object is
-// an expansion (contraction) about the FOE, d = tau (p - FOE) with one rate tau, so across it
-// the flow varies in proportion to the distance between its points, and the pair links when
-// |d_a - d_b - tau_ab (p_a - p_b)| is within tol_px + tol_rel x the larger de-rotated flow
-// (tau_ab the mean of the two points' own rates, which must have one sign; p at frame t - 1,
-// undistorted). A near car is large in the image and its few tracks lie far apart: at
-// 100 px/frame, two of its tracks 100 px apart flow 40 px differently, beyond the plain test.
-// Only pairs whose de-rotated flows both reach expansion->min_flow_px: slower, the rates are
-// noisy (the FOE's error, the rotation's) and the plain test suffices.
+// Points a and b as parts of one object at one depth coming closer or drawing away: the
+// de-rotated flow of such an object is an expansion (contraction) about the FOE,
+// d = tau (p - FOE) with one rate tau, so across it the flow varies in proportion to the
+// distance between its points. The pair fits when |d_a - d_b - tau_ab (p_a - p_b)| is within
+// tol_px + tol_rel x the larger de-rotated flow (tau_ab the mean of the two points' own rates,
+// which must have one sign; p at frame t - 1, undistorted). A near car is large in the image and
+// its few tracks lie far apart: at 100 px/frame, two of its tracks 100 px apart flow 40 px
+// differently, beyond the plain test of GroupByFlow. Only pairs whose de-rotated flows both
+// reach min_flow_px: slower, the rates are noisy (the FOE's error, the rotation's) and the
+// plain test suffices.
 struct Expansion {
   std::vector<Eigen::Vector2d> positions;  // undistorted, frame t - 1 (pixels)
   std::vector<Eigen::Vector2d> flows;      // de-rotated (pixels per frame)
@@ -64,6 +53,24 @@ struct Expansion {
   double min_flow_px = 0.0;
 };
 
+bool Expands(const Expansion& e, size_t a, size_t b, double tol_px, double tol_rel) {
+  const double ta = e.tau[a], tb = e.tau[b];
+  if (!(ta * tb > 0.0)) return false;
+  const double fa = e.flows[a].norm(), fb = e.flows[b].norm();
+  if (std::min(fa, fb) < e.min_flow_px) return false;
+  const Eigen::Vector2d residual =
+      e.flows[a] - e.flows[b] - 0.5 * (ta + tb) * (e.positions[a] - e.positions[b]);
+  return residual.norm() <= tol_px + tol_rel * std::max(fa, fb);
+}
+
+// Single linkage over points closer than a link radius whose flows differ by less than
+// tol_px + tol_rel x the larger flow: one rigid object moves coherently, two neighbouring ones
+// rarely alike. The link radius of a pair is the larger of its two points' `link_radius`
+// (pixels, > 0; see GeometricClassifierOptions::cluster_radius_flow_fraction). Returns root ->
+// member indices (into `points`). Candidate pairs come from a grid (O(n + pairs), not all n^2
+// pairs), visited in the order the all-pairs loop would (a ascending, then b > a ascending):
+// the same unions, the same roots. With `expansion`, a pair whose flows differ by more than
+// that may still link, when one expansion explains the difference (Expands).
 std::unordered_map<int, std::vector<size_t>> GroupByFlow(const std::vector<Eigen::Vector2d>& points,
                                                          const std::vector<Eigen::Vector2d>& flows,
                                                          const std::vector<double>& link_radius,
@@ -97,16 +104,6 @@ std::unordered_map<int, std::vector<size_t>> GroupByFlow(const std::vector<Eigen
   }
   for (size_t a = 0; a < m; ++a) groups[find(static_cast<int>(a))].push_back(a);
   return groups;
-}
-
-bool Expands(const Expansion& e, size_t a, size_t b, double tol_px, double tol_rel) {
-  const double ta = e.tau[a], tb = e.tau[b];
-  if (!(ta * tb > 0.0)) return false;
-  const double fa = e.flows[a].norm(), fb = e.flows[b].norm();
-  if (std::min(fa, fb) < e.min_flow_px) return false;
-  const Eigen::Vector2d residual =
-      e.flows[a] - e.flows[b] - 0.5 * (ta + tb) * (e.positions[a] - e.positions[b]);
-  return residual.norm() <= tol_px + tol_rel * std::max(fa, fb);
 }
 
 }  // namespace

@@ -219,12 +219,11 @@ struct GeometricClassifierOptions {
   // and its flow varies across it by tens of pixels: the plain test split it into fragments
   // (the hull of each) or single discs. Only when the translation is observable (not in the
   // fallback) and the vehicle moves; a frame's labels do not change (the tracker's attention
-  // boxes, which follow the groups, do). Measured on the 27 synthetic
-  // scenes (seeds 1-3, run + eval) against off: mean mask F 0.7829 -> 0.7876, no scene down
-  // (oncoming seed 3 0.640 -> 0.711, curve 0.734 / 0.749 / 0.618 -> 0.742 / 0.754 / 0.636,
-  // bumpy seed 3 0.708 -> 0.727); Udacity and KITTI objects unchanged. With frame-t positions
-  // (an earlier form), at 16 px: 0.7871
-  // (overtake seed 3 -0.016), at 8: 0.7862, at 0: 0.7863 (curve seed 3 -0.030).
+  // boxes, which follow the groups, do). Measured on the 27 synthetic scenes (seeds 1-3, run +
+  // eval) against off: mean mask F 0.7829 -> 0.7876, no scene down (oncoming seed 3 0.640 ->
+  // 0.711, curve 0.734 / 0.749 / 0.618 -> 0.742 / 0.754 / 0.636, bumpy seed 3 0.708 -> 0.727);
+  // DAVIS, Udacity and KITTI objects unchanged. In an earlier form (frame-t positions), at
+  // 16 px: 0.7871 (overtake seed 3 -0.016), at 8: 0.7862, at 0: 0.7863 (curve seed 3 -0.030).
   bool cluster_expansion = true;
   double cluster_expansion_min_flow_px = 24.0;
   // ... where "closer than" grows with how far the tracks' flow is from a static point's: two
