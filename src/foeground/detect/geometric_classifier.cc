@@ -1345,6 +1345,12 @@ struct GeometricClassifier::Impl {
     if (prev_gray.empty() || prev_gray.size() != size || gray.size() != size) return false;
     cv::resize(prev_gray, prev_small, small_size, 0, 0, cv::INTER_AREA);
     cv::resize(gray, cur_small, small_size, 0, 0, cv::INTER_AREA);
+    // Forward, t - 1 -> t: the per-pixel test sits at frame t - 1's pixels (its regions grow
+    // from the tracks' frame-t ends), while the tracks' groups sit at frame t's; a near car
+    // flowing 50 px per frame is 50 px apart in the two. Computed backward (t -> t - 1, at frame
+    // t's pixels, texture and intensities from frame t) the masks measured worse: 27 synthetic
+    // scenes 0.7876 -> 0.7803, bumpy seed 3 -0.037, overtake -0.012 to -0.022. The support
+    // rule and the colour cut, both at frame t, redraw the outline.
     dis->calc(prev_small, cur_small, flow);
     cv::cornerMinEigenVal(prev_small, texture, 5, 3);
     zmap.create(small_size, CV_32F);
