@@ -287,6 +287,9 @@ void BindOptions(py::module_& m) {
       .def_readwrite("dense_support_max_px", &G::dense_support_max_px)
       .def_readwrite("refine_masks", &G::refine_masks)
       .def_readwrite("fill_holes", &G::fill_holes)
+      .def_readwrite("carry_masks", &G::carry_masks)
+      .def_readwrite("carry_min_flow_rad", &G::carry_min_flow_rad)
+      .def_readwrite("carry_min_tracks", &G::carry_min_tracks)
       .def_readwrite("refine", &G::refine);
 }
 

@@ -14,6 +14,7 @@
 #include "foeground/core/stopwatch.h"
 #include "foeground/detect/mask_ops.h"
 #include "foeground/estimators/homography_estimator.h"
+#include "foeground/estimators/scale_translation.h"
 #include "foeground/estimators/statistics.h"
 
 namespace foeground {
@@ -174,6 +175,10 @@ void GeometricClassifierOptions::Check() const {
     fail("dense_support_flow_fraction", "must be finite and >= 0");
   }
   if (dense_support_max_px < 0) fail("dense_support_max_px", "must be >= 0");
+  if (!(carry_min_flow_rad >= 0.0) || !std::isfinite(carry_min_flow_rad)) {
+    fail("carry_min_flow_rad", "must be finite and >= 0");
+  }
+  if (carry_min_tracks < 2) fail("carry_min_tracks", "must be >= 2");
   if (!(cluster_expansion_min_flow_px >= 0.0)) {
     fail("cluster_expansion_min_flow_px", "must be >= 0");
   }
@@ -241,6 +246,13 @@ struct GeometricClassifier::Impl {
   std::vector<cv::Point> wide_points, wide_scaled;
   std::vector<cv::Point> refine_background;
   BoxedComponents components;
+  // The previous frame's final mask, labelled (carry_masks; its `components`, swapped in), and
+  // that frame's index (-2: none to carry).
+  BoxedComponents carry_components;
+  int carry_frame = -2;
+  std::vector<std::vector<size_t>> carry_members;
+  std::vector<Eigen::Vector2d> carry_from, carry_to;
+  std::vector<double> carry_flow;
 
   Impl(const Camera& cam, std::optional<double> h, std::optional<double> f, cv::Size s,
        const GeometricClassifierOptions& o)
@@ -291,6 +303,7 @@ struct GeometricClassifier::Impl {
     q = q_var = 0.0;
     scale_updates = scale_rejections = 0;
     prev_objects.clear();
+    carry_frame = -2;
     prev_small.release();
     last_plane.reset();
     last_foe.reset();
@@ -1082,6 +1095,10 @@ struct GeometricClassifier::Impl {
       cv::resize(moving_small, r.mask, size, 0, 0, cv::INTER_NEAREST);
     }
     cv::bitwise_or(r.mask, sparse, r.mask);
+    const bool carries = have_dense && options.refine_masks && options.carry_masks;
+    if (carries && carry_frame == frame_index - 1 && !ego.stationary && !unobservable) {
+      CarryMasks(vectors, d, r.labels, &r.mask);
+    }
     if (have_dense && options.refine_masks) {
       std::vector<cv::Point>& static_points = refine_background;
       static_points.clear();
@@ -1095,8 +1112,66 @@ struct GeometricClassifier::Impl {
     }
     if (options.fill_holes) FillHoles(&r.mask, &fill_scratch);
     Objects(&r);
+    // Objects() labelled the final mask: kept for the next frame.
+    if (carries) std::swap(carry_components, components);
+    carry_frame = carries ? frame_index : -2;
     rep.timings.masks_ms += watch.LapMs();
     return r;
+  }
+
+  // carry_masks: adds to `mask` (frame t, before the colour cut) each region of frame t-1's
+  // final mask (carry_components), moved to frame t by the motion of its moving tracks.
+  // `d` are the vectors' de-rotated flows (ideal pixels).
+  void CarryMasks(const std::vector<FlowVector>& vectors, const std::vector<Eigen::Vector2d>& d,
+                  const std::vector<VectorLabel>& labels, cv::Mat* mask) {
+    const BoxedComponents& cc = carry_components;
+    if (cc.count <= 1) return;
+    // The region a track was in at t-1: its t-1 end, in the input image's pixels as the mask.
+    carry_members.resize(cc.count);
+    for (std::vector<size_t>& m : carry_members) m.clear();
+    for (size_t i = 0; i < vectors.size(); ++i) {
+      if (labels[i] != VectorLabel::kMoving) continue;
+      const int c = cc.LabelAt(cv::Point(cvRound(vectors[i].p0.x()), cvRound(vectors[i].p0.y())));
+      if (c > 0) carry_members[c].push_back(i);
+    }
+    ScaleTranslationOptions fit_options;
+    fit_options.min_points = options.carry_min_tracks;
+    const double focal = 0.5 * (K(0, 0) + K(1, 1));
+    for (int c = 1; c < cc.count; ++c) {
+      const std::vector<size_t>& m = carry_members[c];
+      if (static_cast<int>(m.size()) < options.carry_min_tracks) continue;
+      carry_from.clear();
+      carry_to.clear();
+      for (size_t i : m) {
+        carry_from.push_back(vectors[i].p0);
+        carry_to.push_back(vectors[i].p1);
+      }
+      const ScaleTranslationReport fit = FitScaleTranslation(carry_from, carry_to, fit_options);
+      // A region's size changes by far less than this in a frame; beyond, the tracks are not one
+      // rigid object's.
+      if (!fit.success || !(fit.scale > 0.7 && fit.scale < 1.4)) continue;
+      carry_flow.clear();
+      for (size_t k : fit.inliers) carry_flow.push_back(d[m[k]].norm());
+      if (Median(carry_flow) < options.carry_min_flow_rad * focal) continue;
+      // The region's box moved, and each of its pixels taken from where the inverse motion puts
+      // it (nearest pixel).
+      const double s = fit.scale;
+      const Eigen::Vector2d& t = fit.translation;
+      const cv::Rect b = cc.Bounds(c);
+      const cv::Rect moved =
+          cv::Rect(cv::Point(static_cast<int>(std::floor(s * b.x + t.x())),
+                             static_cast<int>(std::floor(s * b.y + t.y()))),
+                   cv::Point(static_cast<int>(std::ceil(s * (b.x + b.width) + t.x())) + 1,
+                             static_cast<int>(std::ceil(s * (b.y + b.height) + t.y())) + 1)) &
+          cv::Rect(0, 0, mask->cols, mask->rows);
+      for (int y = moved.y; y < moved.y + moved.height; ++y) {
+        unsigned char* row = mask->ptr<unsigned char>(y);
+        const int sy = cvRound((y - t.y()) / s);
+        for (int x = moved.x; x < moved.x + moved.width; ++x) {
+          if (cc.LabelAt(cv::Point(cvRound((x - t.x()) / s), sy)) == c) row[x] = 255;
+        }
+      }
+    }
   }
 
   // The support of the groups in wide_support, at the dense resolution (`small`), OR-ed into

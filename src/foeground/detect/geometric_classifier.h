@@ -347,6 +347,23 @@ struct GeometricClassifierOptions {
   // 0.7617 (oncoming and overtake up 0.02-0.08, straight, lead-vehicle and crossing down
   // 0.05-0.07).
   bool fill_holes = true;
+  // Masks carried over frames: each region of the previous frame's final mask whose moving
+  // tracks are still moving is moved by their motion from frame t-1 to t (a scale and a
+  // translation fitted to them, estimators/scale_translation.h) and added to this frame's
+  // regions before the colour cut, which re-cuts it with them. What one frame's evidence misses
+  // of a near object that an earlier frame had (a cabin whose corners lost their tracks, the
+  // body of a car whose tracks LK lost at 40-100 px per frame) is kept while the object's
+  // tracks move. Only with dense masks and the refinement, not while stationary or in the
+  // unobservable-translation fallback, and only after a frame that had them (no gap).
+  bool carry_masks = true;
+  // ... only for regions whose moving tracks (after the fit's trim) flow at a median de-rotated
+  // rate of at least this, radians per frame (flow / focal length; 0.005 is 3.8 px per frame at
+  // 768 px focal, 5.8 at 1162): slower regions are carried with their bleed, which the cut then
+  // keeps and spreads, frame after frame (on the Udacity clip the cars ahead, 2-4 px per frame
+  // at 1162 px focal, grow into one region along the guard rail). >= 0.
+  double carry_min_flow_rad = 0.005;
+  // ... and at least this many moving tracks in the region at t-1 (>= 2).
+  int carry_min_tracks = 3;
 
   void Check() const;
 };

@@ -120,10 +120,14 @@ TEST(Pipeline, AppearanceRefinementRaisesMaskPrecisionAndF) {
 // Around a fast-flowing group they may (dense_support_flow_fraction), and the holes the colour
 // cut leaves in the car (its windows) are filled (fill_holes). Measured here (640x360, 30
 // frames): mask F 0.862, with the 12 px support only 0.822, with the holes left 0.854; about
-// half of each gain is asserted.
+// half of each gain is asserted. Without the masks carried over frames, which here keep most of
+// what the wide support adds (with them: 0.927, 12 px support 0.936, holes left 0.899; over the
+// 27 synthetic scenes at 960x540 the wide support still gains with them, mean F 0.8008 ->
+// 0.8036).
 TEST(Pipeline, FastGroupsDenseSupportAndFilledHolesCoverANearCar) {
   const synth::SynthSequence seq = SmallSequence("overtake", 30);
   PipelineOptions on;
+  on.geometric.carry_masks = false;
   PipelineOptions narrow = on;
   narrow.geometric.dense_support_flow_fraction = 0.0;
   PipelineOptions holes = on;
@@ -134,6 +138,26 @@ TEST(Pipeline, FastGroupsDenseSupportAndFilledHolesCoverANearCar) {
               unfilled.F());
   EXPECT_GT(with.F(), without.F() + 0.02) << with.F() << " vs " << without.F();
   EXPECT_GT(with.F(), unfilled.F() + 0.003) << with.F() << " vs " << unfilled.F();
+}
+
+// Masks carried over frames (carry_masks): the parts of a near car that one frame's evidence
+// misses (its rear window, a cabin corner whose track was lost), which an earlier frame had, are
+// kept while its tracks move. Measured here (overtake, 640x360, 40 frames): mask F 0.887 vs
+// 0.840 without; half the gain is asserted. The car ahead of lead-vehicle flows slower than
+// carry_min_flow_rad, so nothing of it is carried: the masks are the same pixel for pixel.
+TEST(Pipeline, CarriedMasksKeepWhatANearCarsTracksLost) {
+  PipelineOptions on;
+  PipelineOptions off = on;
+  off.geometric.carry_masks = false;
+  const synth::SynthSequence overtake = SmallSequence("overtake", 40);
+  const Coverage with = RunPipeline(overtake, on), without = RunPipeline(overtake, off);
+  std::printf("[ carry    ] overtake F %.4f vs %.4f without\n", with.F(), without.F());
+  EXPECT_GT(with.F(), without.F() + 0.023) << with.F() << " vs " << without.F();
+  const synth::SynthSequence lead = SmallSequence("lead-vehicle", 30);
+  const Coverage slow = RunPipeline(lead, on), slow_without = RunPipeline(lead, off);
+  EXPECT_EQ(slow.predicted, slow_without.predicted);
+  EXPECT_EQ(slow.true_positive, slow_without.true_positive);
+  EXPECT_GT(slow.true_positive, 0);
 }
 
 // Everything a FrameResult says, compared exactly; "" when equal, else the first difference.
