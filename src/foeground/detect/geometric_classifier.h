@@ -359,8 +359,9 @@ struct GeometricClassifierOptions {
   // ... only for regions whose moving tracks (after the fit's trim) flow at a median de-rotated
   // rate of at least this, radians per frame (flow / focal length; 0.005 is 3.8 px per frame at
   // 768 px focal, 5.8 at 1162): slower regions are carried with their bleed, which the cut then
-  // keeps and spreads, frame after frame (on the Udacity clip the cars ahead, 2-4 px per frame
-  // at 1162 px focal, grow into one region along the guard rail). >= 0.
+  // keeps and spreads, frame after frame (on the Udacity clip, all carried, the two cars ahead
+  // grow into one region along the guard rail; their moving tracks flow 0.5 and 1.9 px per
+  // frame, per-frame medians, at 1162 px focal; a floor of 3 px still let it happen). >= 0.
   double carry_min_flow_rad = 0.005;
   // ... and at least this many moving tracks in the region at t-1 (>= 2).
   int carry_min_tracks = 3;
