@@ -544,7 +544,7 @@ struct GeometricClassifier::Impl {
     const double band = options.object_depth_band_px;
     const int bins = std::max(1, static_cast<int>(std::ceil(size.width / band)));
     struct RoadPoint {
-      double y, x, rate;  // rate = road radial flow / distance from the FOE
+      double y, x, rate;  // rate = bound's radial flow (see below) / distance from the FOE
       double below;       // pixels below the horizon
     };
     std::vector<std::vector<RoadPoint>> by_bin(bins);
@@ -553,9 +553,24 @@ struct GeometricClassifier::Impl {
       const Evidence& ev = (*evidences)[j];
       if (labels[j] == VectorLabel::kOutlier || !ev.has_ground) continue;
       if (!RoadLike(ev)) continue;
+      // Where the road itself flows within 2 noise sigmas of zero (near the FOE), the bound's
+      // rate is the faster of the road's (the plane's flow at that pixel) and the track's own
+      // measured one. "Road-like" admits 2 sigmas (0.7 px) beside the relative tolerance, and
+      // there that admits the lower body of a parked car several times nearer than the road at
+      // its pixel. What stands above it, its own upper body at its own depth, then flows faster
+      // than the road's rate allows and was called oncoming: on `curve` seed 1 a parked van
+      // near the FOE was an object in 26 of 60 frames (its cabin's rate 0.035-0.045 per frame,
+      // the road model's 0.02 at its body's tracks), in none with this rule. A static point
+      // above the track stands behind whatever the track is on, road or a nearer body, which
+      // the tolerance cannot tell apart there: the bound takes the looser rate. Where the road
+      // flows faster the relative tolerance decides and the road's rate stays: loosened
+      // everywhere, the bound also let far oncoming cars' upper bodies pass on their own
+      // road-like lower tracks (classify oncoming F 0.872 -> 0.862 causal, 0.916 -> 0.899
+      // offline; mask F over 27 scenes 0.8117, this rule 0.8109).
       const double rho = (p0[j] - foe).norm();
+      const double rate = (ev.road <= 2.0 * ev.s_par ? std::max(ev.road, ev.par) : ev.road) / rho;
       by_bin[bin_of(p0[j].x())].push_back(
-          {p0[j].y(), p0[j].x(), ev.road / rho, plane.BelowHorizonPx(camera, p0[j])});
+          {p0[j].y(), p0[j].x(), rate, plane.BelowHorizonPx(camera, p0[j])});
     }
     for (auto& b : by_bin) {
       std::sort(b.begin(), b.end(),

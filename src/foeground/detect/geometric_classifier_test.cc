@@ -41,6 +41,12 @@ struct World {
     Kind kind;
   };
   std::vector<Point> points;
+  // Static vertical faces that hide what is behind them (a parked van): x range, top above the
+  // road (m) and depth.
+  struct StaticFace {
+    double x_lo, x_hi, top, z;
+  };
+  std::vector<StaticFace> static_faces;
 
   // with_oncoming: also an oncoming car in the other lane, its front face 30 m ahead at frame 0,
   // driving toward us as fast as we drive.
@@ -171,13 +177,16 @@ struct World {
       Kind kind;
       double x_lo, x_hi, top, z;
     };
-    bool has_top = false, has_oncoming = false;
+    bool has_lead = false, has_top = false, has_oncoming = false;
     for (const Point& q : points) {
+      has_lead = has_lead || q.kind == kLead;
       has_top = has_top || q.kind == kLeadTop;
       has_oncoming = has_oncoming || q.kind == kOncoming;
     }
-    std::vector<Face> faces = {{kLead, -0.9, 0.9, has_top ? 1.75 : 1.4, 15.0}};
+    std::vector<Face> faces;
+    if (has_lead) faces.push_back({kLead, -0.9, 0.9, has_top ? 1.75 : 1.4, 15.0});
     if (has_oncoming) faces.push_back({kOncoming, -3.2, -1.4, 1.4, 30.0});
+    for (const StaticFace& f : static_faces) faces.push_back({kParked, f.x_lo, f.x_hi, f.top, f.z});
     Eigen::Vector3d c;
     Eigen::Matrix3d R;
     Pose(t, &c, &R);
@@ -339,6 +348,45 @@ TEST(GeometricClassifier, OncomingCarIsCaughtByObjectDepth) {
   off.object_depth_band_px = 0.0;
   const FrameResult r_off = Simulate(w, off, 11, 8, &kinds);
   EXPECT_LT(Count(r_off, kinds).Fraction(World::kOncoming), 0.2);
+}
+
+// A van parked 40 m ahead, just right of the FOE (its back face 0.8..2.0 m to the right, 2.5 m
+// high), at 80 km/h. Its lower body's tracks (0.8..1.0 m up, 13-18 px below the horizon) flow
+// about 1 px per frame, the road at their pixels, 2.5 times as deep, about 0.4 px: within the
+// road-like test's 2 noise sigmas, so they pass for road. Bounded by the road's rate there, the
+// van's upper body (1.4..2.4 m up) flows twice as fast as the bound allows and was called
+// oncoming (24 of its 30 tracks); where the road's own flow is within 2 sigmas of zero the
+// bound takes the track's measured rate when it is faster (the parked van on `curve` seed 1).
+TEST(GeometricClassifier, ParkedVanNearTheFoeIsNotOncoming) {
+  World w;
+  w.speed_kmh = 80.0;
+  // Without the lead car, which would hide the van's lower body.
+  w.points.erase(std::remove_if(w.points.begin(), w.points.end(),
+                                [](const World::Point& p) { return p.kind == World::kLead; }),
+                 w.points.end());
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int i = 0; i < 12; ++i) {  // lower body
+    w.points.push_back({{0.8 + 1.2 * u(rng), w.height - 0.8 - 0.2 * u(rng), 40.0}, World::kParked});
+  }
+  const size_t upper = w.points.size();
+  for (int i = 0; i < 30; ++i) {
+    w.points.push_back({{0.8 + 1.2 * u(rng), w.height - 1.4 - 1.0 * u(rng), 40.0}, World::kParked});
+  }
+  w.static_faces.push_back({0.8, 2.0, 2.5, 40.01});  // just behind its own points
+  std::vector<World::Kind> kinds;
+  const FrameResult r = Simulate(w, SparseOnly(), 13, 8, &kinds);
+  ASSERT_TRUE(r.foe.has_value()) << r.note;
+  int n_upper = 0, moving_upper = 0;
+  for (size_t i = 0; i < r.vectors.size(); ++i) {
+    const auto id = static_cast<size_t>(r.vectors[i].track_id);
+    if (id < upper || id >= upper + 30) continue;
+    ++n_upper;
+    moving_upper += r.labels[i] == VectorLabel::kMoving;
+  }
+  ASSERT_GT(n_upper, 20);
+  EXPECT_LE(moving_upper, 1) << "of " << n_upper;
+  EXPECT_LT(Count(r, kinds).Fraction(World::kRoad), 0.02);
 }
 
 // A canopy overhanging the road is seen above road points that are far behind it: a static
