@@ -351,12 +351,13 @@ TEST(GeometricClassifier, OncomingCarIsCaughtByObjectDepth) {
 }
 
 // A van parked 40 m ahead, just right of the FOE (its back face 0.8..2.0 m to the right, 2.5 m
-// high), at 80 km/h. Its lower body's tracks (0.8..1.0 m up, 13-18 px below the horizon) flow
-// about 1 px per frame, the road at their pixels, 2.5 times as deep, about 0.4 px: within the
-// road-like test's 2 noise sigmas, so they pass for road. Bounded by the road's rate there, the
-// van's upper body (1.4..2.4 m up) flows twice as fast as the bound allows and was called
-// oncoming (24 of its 30 tracks); where the road's own flow is within 2 sigmas of zero the
-// bound takes the track's measured rate when it is faster (the parked van on `curve` seed 1).
+// high), at 80 km/h. Its lower body's tracks (0.8..1.0 m up, 11-20 px below the horizon over
+// the 8 frames) flow 1-2 px a frame and the road at their pixels, about three times as deep,
+// 0.3-0.6 px: the road-like test's 2 noise sigmas (0.7 px) admit them as road. Bounded by the
+// road's rate there, the van's upper body (1.4..2.4 m up) flowed too fast for a static point
+// and was called oncoming (24 of its 30 tracks, measured with the road's rate alone); where the
+// road's own flow is within 2 sigmas of zero the bound takes the track's measured rate when it
+// is faster (the parked van on `curve` seed 1).
 TEST(GeometricClassifier, ParkedVanNearTheFoeIsNotOncoming) {
   World w;
   w.speed_kmh = 80.0;
