@@ -261,6 +261,8 @@ void BindOptions(py::module_& m) {
       .def_readwrite("still_max_displacement_px", &G::still_max_displacement_px)
       .def_readwrite("support_radius_px", &G::support_radius_px)
       .def_readwrite("neutral_z", &G::neutral_z)
+      .def_readwrite("track_jump_sigmas", &G::track_jump_sigmas)
+      .def_readwrite("track_jump_rel", &G::track_jump_rel)
       .def_readwrite("known_speed_kmh", &G::known_speed_kmh)
       .def_readwrite("dense", &G::dense)
       .def_readwrite("dense_downscale", &G::dense_downscale)

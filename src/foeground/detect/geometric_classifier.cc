@@ -161,6 +161,12 @@ void GeometricClassifierOptions::Check() const {
   if (still_min_frames < 0) fail("still_min_frames", "must be >= 0");
   if (!(still_max_displacement_px > 0.0)) fail("still_max_displacement_px", "must be > 0");
   if (!(support_radius_px > 0.0)) fail("support_radius_px", "must be > 0");
+  if (!(track_jump_sigmas >= 0.0 && std::isfinite(track_jump_sigmas))) {
+    fail("track_jump_sigmas", "must be a finite value >= 0");
+  }
+  if (!(track_jump_rel >= 0.0 && std::isfinite(track_jump_rel))) {
+    fail("track_jump_rel", "must be a finite value >= 0");
+  }
   if (dense_min_tracks < 1) fail("dense_min_tracks", "must be >= 1");
   if (!(dense_grow_flow_tolerance_px >= 0.0)) fail("dense_grow_flow_tolerance_px", "must be >= 0");
   if (!(dense_grow_flow_tolerance_rel >= 0.0)) {
@@ -377,6 +383,7 @@ struct GeometricClassifier::Impl {
     double back = 0.0, ground = 0.0, v_par = 0.0, v_ground = 0.0, sys_ground = 0.0;
     double fast = 0.0, v_fast = 0.0, sys_fast = 0.0;
     int last_frame = -1;
+    Eigen::Vector2d last_d = Eigen::Vector2d::Zero();  // last vector's de-rotated flow, px
     // Object extent: decayed sum of the residual against a moving group's flow field, and its
     // variance, over the frames the track was tested (see JoinObjects).
     Eigen::Vector2d join = Eigen::Vector2d::Zero();
@@ -413,8 +420,25 @@ struct GeometricClassifier::Impl {
   }
   static constexpr double kAccumulatorDecay = 0.85;
 
-  double Accumulate(std::int64_t id, int frame, const Evidence& ev) {
+  double Accumulate(std::int64_t id, int frame, const Evidence& ev, const Eigen::Vector2d& d) {
     Accumulator& a = accumulators[id];
+    // A jump in the track's flow: it changed surface (track_jump_sigmas). The evidence sums
+    // restart; the object-extent sums, kept for static-labelled tracks, are left as they are.
+    if (options.track_jump_sigmas > 0.0 && a.last_frame >= 0 &&
+        frame - a.last_frame <= AccumulatorMaxGap()) {
+      const double m = std::max(d.norm(), a.last_d.norm());
+      const double s = std::hypot(options.flow_noise_px, options.flow_noise_rel * m);
+      const double jump = (d - a.last_d).norm();
+      if (jump > options.track_jump_sigmas * std::sqrt(2.0) * s &&
+          jump > options.track_jump_rel * m) {
+        Accumulator fresh;
+        fresh.join = a.join;
+        fresh.v_join = a.v_join;
+        fresh.last_join_frame = a.last_join_frame;
+        fresh.last_frame = frame - 1;  // one frame's decay of zero sums, not a gap
+        a = fresh;
+      }
+    }
     // A gap (an external tracker's dropout: no vector across it) does not change what the
     // track is on: its sums decay over the frames missed, as the log-odds survive the gap too.
     // Only a track forgotten by the evidence starts afresh. (run's own tracks have no gaps.)
@@ -443,6 +467,7 @@ struct GeometricClassifier::Impl {
     decay_add(ev.has_ground, ev.ground, ev.sys_ground, &a.ground, &a.v_ground, &a.sys_ground);
     decay_add(ev.has_fast, ev.fast, ev.sys_fast, &a.fast, &a.v_fast, &a.sys_fast);
     a.last_frame = frame;
+    a.last_d = d;
     double z = std::abs(a.perp) / std::sqrt(a.v_perp + a.sys_perp * a.sys_perp);
     if (a.v_fast > 0.0) z = std::max(z, a.fast / std::sqrt(a.v_fast + a.sys_fast * a.sys_fast));
     z = std::max(z, a.back / std::sqrt(a.v_par));
@@ -529,6 +554,11 @@ struct GeometricClassifier::Impl {
            2.0 * options.flow_noise_px + options.object_depth_road_tolerance * ev.road;
   }
 
+  // The road's own flow at this pixel is more than 2 noise sigmas from zero. Where it is not
+  // (near the FOE, on the horizon), "road-like" says little: anything nearly still is as fast as
+  // the road there, a car ahead at our speed and the lower body of a nearer parked car included.
+  static bool RoadFlowAboveNoise(const Evidence& ev) { return ev.road > 2.0 * ev.s_par; }
+
   // Object depth. Whatever is seen above a visible road point, in the same image column, stands
   // behind it: the road point occludes nothing of it, so the object's foot is farther along the
   // road. A static point there can flow no faster than the road does at that road point (the
@@ -568,7 +598,7 @@ struct GeometricClassifier::Impl {
       // road-like lower tracks (classify oncoming F 0.872 -> 0.862 causal, 0.916 -> 0.899
       // offline; mask F over 27 scenes 0.8117, this rule 0.8109).
       const double rho = (p0[j] - foe).norm();
-      const double rate = (ev.road <= 2.0 * ev.s_par ? std::max(ev.road, ev.par) : ev.road) / rho;
+      const double rate = (RoadFlowAboveNoise(ev) ? ev.road : std::max(ev.road, ev.par)) / rho;
       by_bin[bin_of(p0[j].x())].push_back(
           {p0[j].y(), p0[j].x(), rate, plane.BelowHorizonPx(camera, p0[j])});
     }
@@ -721,7 +751,7 @@ struct GeometricClassifier::Impl {
           // above its foot lies deeper and flows as the car's field predicts there; it is the
           // road all the same. Near the horizon the road's flow is within noise of zero and
           // "road-like" says nothing (a car ahead at our speed is road-like there too).
-          if (RoadLike(evidences[j]) && evidences[j].road > 2.0 * evidences[j].s_par) continue;
+          if (RoadLike(evidences[j]) && RoadFlowAboveNoise(evidences[j])) continue;
           // Within the group's columns (plus the mask's disc radius: its outermost tracks are
           // not quite its outline): beside the object is what it does not occlude.
           if (p0[j].x() < x_lo - margin || p0[j].x() > x_hi + margin) continue;
@@ -985,7 +1015,7 @@ struct GeometricClassifier::Impl {
     for (size_t i = 0; i < n; ++i) {
       if (r.labels[i] == VectorLabel::kOutlier) continue;
       if (scored) {
-        const double za = Accumulate(vectors[i].track_id, frame_index, evidences[i]);
+        const double za = Accumulate(vectors[i].track_id, frame_index, evidences[i], d[i]);
         rep.z[i] = std::max(rep.z[i], za);
       }
       const double l = scored ? FrameLogOdds(rep.z[i], options.neutral_z) : 0.0;

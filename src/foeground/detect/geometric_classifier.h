@@ -175,6 +175,22 @@ struct GeometricClassifierOptions {
   bool support_exempts_saturated = true;
   // Evidence z-score at which a frame is neutral for a track (see FrameLogOdds).
   double neutral_z = 2.5;
+  // A track whose de-rotated flow changes from one frame to the next by more than
+  // track_jump_sigmas noise sigmas (of the difference of two vectors: sqrt(2) times
+  // flow_noise_px and flow_noise_rel of the larger flow, in quadrature; >= 0) and by more than
+  // track_jump_rel (>= 0, a fraction) of the larger flow has changed surface: a track at an
+  // occlusion edge that a passing mover dragged along, or that fell off it onto the background.
+  // Its summed evidence (the per-track sums of the temporal test) restarts there, so that what
+  // the mover did is not held against the background it now sits on for the up to ten frames
+  // the sums take to decay. Static points' and rigid movers' flow changes smoothly (speed
+  // changes and expansion: a few percent a frame), so they keep their sums. 0 sigmas = never
+  // restart. Measured (mask F over the 27 synthetic scenes of seeds 1-3, 0.8109 without):
+  // 3 sigmas and 0.5 give 0.8166 (2 / 2.5 / 4 / 6 sigmas: 0.8174 / 0.8167 / 0.8164 / 0.8142;
+  // relative 0.3 / 0.7 / 1.0 at 3 sigmas: 0.8161 / 0.8152 / 0.8122; forgetting the track's
+  // log-odds there too: 0.8163); DAVIS 0.578 -> 0.602; classify's synthetic tracks, which never
+  // change surface, within 0.001.
+  double track_jump_sigmas = 3.0;
+  double track_jump_rel = 0.5;
   // Known vehicle speed (e.g. CAN/GPS), km/h; when given, the scale is not estimated but the
   // camera height is (if unknown). nullopt = estimate the speed.
   std::optional<double> known_speed_kmh;

@@ -390,6 +390,75 @@ TEST(GeometricClassifier, ParkedVanNearTheFoeIsNotOncoming) {
   EXPECT_LT(Count(r, kinds).Fraction(World::kRoad), 0.02);
 }
 
+// Road tracks at an occlusion edge: for four frames a mover passing beside them drags their LK
+// windows along (their flow is the road's plus 5 px to the right, toward the FOE: many sigmas
+// a frame), then they fall back onto the road. What the mover did
+// is not evidence about the road they sit on afterwards: at their flow's jump the summed
+// evidence restarts (track_jump_sigmas), and the log-odds' own memory (decay 0.7 from their
+// clamp of 6, -1 a frame for a static vector) lets them go within three frames. Without the
+// restart their sums, many sigmas a frame for four frames, decay by only 0.85 a frame and
+// keep them moving (measured at frame 10, four frames after: 2 of 177 moving with the restart,
+// 176 without).
+TEST(GeometricClassifier, TracksDraggedByAPassingMoverAreStaticOnceTheyFallOff) {
+  const World w;
+  const int kFrames = 10;
+  for (const bool restart : {true, false}) {
+    GeometricClassifierOptions o = SparseOnly();
+    if (!restart) o.track_jump_sigmas = 0.0;
+    GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, o);
+    std::mt19937 rng(14);
+    std::vector<World::Kind> kinds;
+    std::vector<bool> dragged(w.points.size(), false);
+    int n_dragged = 0;
+    FrameResult r;
+    int moving_at_burst_end = 0;
+    for (int t = 1; t <= kFrames; ++t) {
+      std::vector<FlowVector> v = w.Vectors(t, &kinds, &rng);
+      if (t == 1) {  // the road tracks in a patch 20-60 px below the horizon, left of the FOE
+        for (size_t i = 0; i < v.size(); ++i) {
+          const Eigen::Vector2d& p = v[i].p0;
+          if (kinds[i] == World::kRoad && p.x() > 430 && p.x() < 580 && p.y() > 400 &&
+              p.y() < 440) {
+            dragged[static_cast<size_t>(v[i].track_id)] = true;
+            ++n_dragged;
+          }
+        }
+      }
+      for (FlowVector& f : v) {
+        if (t >= 3 && t <= 6 && dragged[static_cast<size_t>(f.track_id)]) {
+          f.p1 += Eigen::Vector2d(5.0, 0.0);
+        }
+      }
+      r = c.Classify(t, v, {}, {});
+      if (t == 6) {
+        for (size_t i = 0; i < r.vectors.size(); ++i) {
+          moving_at_burst_end += dragged[static_cast<size_t>(r.vectors[i].track_id)] &&
+                                 r.labels[i] == VectorLabel::kMoving;
+        }
+      }
+    }
+    ASSERT_GE(n_dragged, 8);
+    // While dragged they are movers either way.
+    EXPECT_GE(moving_at_burst_end, 0.9 * n_dragged) << "restart " << restart;
+    int n = 0, moving = 0;
+    for (size_t i = 0; i < r.vectors.size(); ++i) {
+      if (!dragged[static_cast<size_t>(r.vectors[i].track_id)]) continue;
+      ++n;
+      moving += r.labels[i] == VectorLabel::kMoving;
+    }
+    ASSERT_GE(n, 8);
+    std::printf("[ dragged  ] restart %d: %d of %d moving at frame %d (4 frames after)\n",
+                static_cast<int>(restart), moving, n, kFrames);
+    if (restart) {
+      EXPECT_LE(moving, 0.1 * n);
+    } else {
+      EXPECT_GE(moving, 0.5 * n);
+    }
+    // The pedestrian, which moves throughout, keeps its label either way.
+    EXPECT_GT(Count(r, kinds).Fraction(World::kPedestrian), 0.75) << "restart " << restart;
+  }
+}
+
 // A canopy overhanging the road is seen above road points that are far behind it: a static
 // point "standing" there would flow slower than the road point, the canopy flows several times
 // faster. At the road point's depth it would be 15+ m above the road: no vehicle, so the
@@ -901,6 +970,8 @@ TEST(GeometricClassifier, RejectsBadMaskOptions) {
       {"carry_min_tracks", [](O* o) { o->carry_min_tracks = 1; }},
       {"support_radius_px", [](O* o) { o->support_radius_px = 0.0; }},
       {"still_min_frames", [](O* o) { o->still_min_frames = -1; }},
+      {"track_jump_sigmas", [](O* o) { o->track_jump_sigmas = -1.0; }},
+      {"track_jump_rel", [](O* o) { o->track_jump_rel = std::nan(""); }},
       {"still_max_displacement_px", [](O* o) { o->still_max_displacement_px = 0.0; }},
       {"threshold_px", [](O* o) { o->unobservable_homography.threshold_px = -1.0; }},
   };

@@ -98,9 +98,11 @@ TEST(Pipeline, RelativeGrowthToleranceFillsAnOncomingCarsPanels) {
 
 // The appearance refinement (detect/mask_refine.h) of the dense masks: the hull of the tracks
 // of the car ahead spans the buildings and the sky between them, which the cut by colour
-// removes. Measured here (640x360, 40 frames): straight F 0.845 vs 0.699, precision 0.808 vs
-// 0.558; crossing F 0.607 vs 0.530, precision 0.595 vs 0.489. About half the smaller gains is
-// asserted.
+// removes. Measured here (640x360, 40 frames): straight F 0.865 vs 0.751, precision 0.858 vs
+// 0.628; crossing F 0.614 vs 0.567, precision 0.603 vs 0.566. About half the smaller gains is
+// asserted. (Before session 18 crossing read F 0.607 vs 0.530, precision 0.595 vs 0.489: the
+// track sums' restart where a track's flow jumps, track_jump_sigmas, now keeps out much of the
+// background the cut used to remove.)
 TEST(Pipeline, AppearanceRefinementRaisesMaskPrecisionAndF) {
   for (const char* scenario : {"straight", "crossing"}) {
     const synth::SynthSequence seq = SmallSequence(scenario, 40);
@@ -108,9 +110,11 @@ TEST(Pipeline, AppearanceRefinementRaisesMaskPrecisionAndF) {
     PipelineOptions off = on;
     off.geometric.refine_masks = false;
     const Coverage with = RunPipeline(seq, on), without = RunPipeline(seq, off);
-    EXPECT_GT(with.F(), without.F() + 0.035)
+    std::printf("[ refine   ] %-9s F %.3f vs %.3f, precision %.3f vs %.3f\n", scenario, with.F(),
+                without.F(), with.Precision(), without.Precision());
+    EXPECT_GT(with.F(), without.F() + 0.02)
         << scenario << ": " << with.F() << " vs " << without.F();
-    EXPECT_GT(with.Precision(), without.Precision() + 0.05)
+    EXPECT_GT(with.Precision(), without.Precision() + 0.018)
         << scenario << ": " << with.Precision() << " vs " << without.Precision();
   }
 }

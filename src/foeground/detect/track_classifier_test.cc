@@ -364,8 +364,8 @@ TEST_P(TrackClassifierScenario, MovingVectorFMeasure) {
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, TrackClassifierScenario,
                          // Measured, pooled over the five seeds (geometric causal / offline /
-                         // paper; session 17): straight 0.918 / 0.945 / 0.025, lead-vehicle
-                         // 0.953 / 0.961 / 0.105, crossing 0.955 / 0.971 / 0.031, oncoming
+                         // paper; session 18): straight 0.918 / 0.945 / 0.025, lead-vehicle
+                         // 0.952 / 0.961 / 0.105, crossing 0.955 / 0.971 / 0.031, oncoming
                          // 0.870 / 0.916 / 0.216 (session 13: 0.922 / 0.946, 0.953 / 0.962,
                          // 0.955 / 0.971, 0.874 / 0.918; session 12, before the metric link
                          // span: 0.910 / 0.940, 0.938 / 0.956, 0.955 / 0.971, 0.870 / 0.916).
