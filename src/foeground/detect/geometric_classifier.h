@@ -175,7 +175,8 @@ struct GeometricClassifierOptions {
   bool support_exempts_saturated = true;
   // Evidence z-score at which a frame is neutral for a track (see FrameLogOdds).
   double neutral_z = 2.5;
-  // A track whose de-rotated flow changes from one frame to the next by more than
+  // A track whose de-rotated flow (in the translation-not-observable fallback: what the
+  // background homography leaves of it) changes from one frame to the next by more than
   // track_jump_sigmas noise sigmas (of the difference of two vectors: sqrt(2) times
   // flow_noise_px and flow_noise_rel of the larger flow, in quadrature; >= 0) and by more than
   // track_jump_rel (>= 0, a fraction) of the larger flow has changed surface: a track at an

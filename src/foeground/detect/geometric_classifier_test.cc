@@ -392,10 +392,10 @@ TEST(GeometricClassifier, ParkedVanNearTheFoeIsNotOncoming) {
 
 // Road tracks at an occlusion edge: for four frames a mover passing beside them drags their LK
 // windows along (their flow is the road's plus 5 px to the right, toward the FOE: many sigmas
-// a frame), then they fall back onto the road. What the mover did
-// is not evidence about the road they sit on afterwards: at their flow's jump the summed
-// evidence restarts (track_jump_sigmas), and the log-odds' own memory (decay 0.7 from their
-// clamp of 6, -1 a frame for a static vector) lets them go within three frames. Without the
+// a frame), then they fall back onto the road. What the mover did is not evidence about the
+// road they sit on afterwards: at their flow's jump the summed evidence restarts
+// (track_jump_sigmas), and the log-odds' own memory (decay 0.7 from their clamp of 6, -1 a
+// frame for a static vector) lets them go within a few frames. Without the
 // restart their sums, many sigmas a frame for four frames, decay by only 0.85 a frame and
 // keep them moving (measured at frame 10, four frames after: 2 of 177 moving with the restart,
 // 176 without).
