@@ -420,6 +420,13 @@ struct GeometricClassifier::Impl {
   }
   static constexpr double kAccumulatorDecay = 0.85;
 
+  // Variance of one tracked vector's error, px^2, at flow_px of flow: the tracking floor and
+  // LK's error that grows with the displacement (flow_noise_px, flow_noise_rel).
+  double FlowNoiseVariance(double flow_px) const {
+    const double rel = options.flow_noise_rel * flow_px;
+    return options.flow_noise_px * options.flow_noise_px + rel * rel;
+  }
+
   double Accumulate(std::int64_t id, int frame, const Evidence& ev, const Eigen::Vector2d& d) {
     Accumulator& a = accumulators[id];
     // A jump in the track's flow: it changed surface (track_jump_sigmas). The evidence sums
@@ -427,7 +434,7 @@ struct GeometricClassifier::Impl {
     if (options.track_jump_sigmas > 0.0 && a.last_frame >= 0 &&
         frame - a.last_frame <= AccumulatorMaxGap()) {
       const double m = std::max(d.norm(), a.last_d.norm());
-      const double s = std::hypot(options.flow_noise_px, options.flow_noise_rel * m);
+      const double s = std::sqrt(FlowNoiseVariance(m));
       const double jump = (d - a.last_d).norm();
       if (jump > options.track_jump_sigmas * std::sqrt(2.0) * s &&
           jump > options.track_jump_rel * m) {
@@ -722,8 +729,7 @@ struct GeometricClassifier::Impl {
       for (size_t g : group) {
         const size_t i = movers[g];
         res2 += (d[i] - a - b * (p0[i] - pm)).squaredNorm();
-        const double rel = options.flow_noise_rel * d[i].norm();
-        noise2 += options.flow_noise_px * options.flow_noise_px + rel * rel;
+        noise2 += FlowNoiseVariance(d[i].norm());
         ps.push_back((*p_moving)[i]);
       }
       // Per-component residual variance (2m equations, 3 unknowns), and the part of it that is
@@ -761,8 +767,7 @@ struct GeometricClassifier::Impl {
           const double bj = plane.BelowHorizonPx(camera, p0[j]);
           if (bj > b_foot || bj < b_min) continue;
           const Eigen::Vector2d res = d[j] - a - b * (p0[j] - pm);
-          const double rel = options.flow_noise_rel * d[j].norm();
-          const double s2 = options.flow_noise_px * options.flow_noise_px + rel * rel + misfit2 +
+          const double s2 = FlowNoiseVariance(d[j].norm()) + misfit2 +
                             s2_fit * (1.0 / m + (sxx > 0.0 ? (p0[j] - pm).squaredNorm() / sxx : 0));
           Accumulator& acc = accumulators[vectors[j].track_id];
           const int gap = frame - acc.last_join_frame;
