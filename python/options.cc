@@ -141,6 +141,7 @@ void BindOptions(py::module_& m) {
       .def_readwrite("grid_rows", &FeatureTrackerOptions::grid_rows)
       .def_readwrite("redetect_fraction", &FeatureTrackerOptions::redetect_fraction)
       .def_readwrite("barren_retry_frames", &FeatureTrackerOptions::barren_retry_frames)
+      .def_readwrite("max_cell_factor", &FeatureTrackerOptions::max_cell_factor)
       .def_readwrite("quality_level", &FeatureTrackerOptions::quality_level)
       .def_readwrite("min_distance_px", &FeatureTrackerOptions::min_distance_px)
       .def_readwrite("block_size", &FeatureTrackerOptions::block_size)

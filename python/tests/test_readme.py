@@ -35,5 +35,5 @@ def test_example_prints_the_speed_of_every_frame(tmp_path):
         assert (unit, objects) == ("km/h", "objects") and int(count) >= 0
         speeds[int(frame)] = float(speed)
     assert sorted(speeds) == list(range(1, 38))
-    # README "Output formats": frame 17 reads 126.477 km/h (printed to 0.1 km/h).
-    assert abs(speeds[17] - 126.477) < 0.06
+    # README "Output formats": frame 17 reads 128.303 km/h (printed to 0.1 km/h).
+    assert abs(speeds[17] - 128.303) < 0.06

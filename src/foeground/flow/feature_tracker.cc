@@ -76,6 +76,9 @@ void FeatureTrackerOptions::Check() const {
   if (grid_cols < 1) fail("grid_cols", "must be >= 1");
   if (grid_rows < 1) fail("grid_rows", "must be >= 1");
   if (barren_retry_frames < 1) fail("barren_retry_frames", "must be >= 1");
+  if (!(max_cell_factor == 0.0 || max_cell_factor >= 1.0)) {
+    fail("max_cell_factor", "must be 0 (off) or >= 1");
+  }
   if (!(redetect_fraction > 0.0 && redetect_fraction <= 1.0)) {
     fail("redetect_fraction", "must be in (0, 1]");
   }
@@ -316,6 +319,7 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
   const int cell_w = (size_.width + cols - 1) / cols;
   const int cell_h = (size_.height + rows - 1) / rows;
 
+  CapCells(share, cell_w, cell_h);
   cell_count_.assign(static_cast<size_t>(cols) * rows, 0);
   for (const cv::Point2f& p : points_) {
     const int cx = std::clamp(static_cast<int>(p.x) / cell_w, 0, cols - 1);
@@ -379,6 +383,59 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
     }
   }
   SeedVelocities(num_old, num_old, cell_w, cell_h);
+}
+
+void FeatureTracker::CapCells(int share, int cell_w, int cell_h) {
+  if (options_.max_cell_factor <= 0.0 || points_.empty()) return;
+  const int cols = options_.grid_cols, rows = options_.grid_rows;
+  const int cap = static_cast<int>(std::floor(options_.max_cell_factor * share));
+  // The priority regions in tracked pixels: the tracks inside are an object's, kept whatever
+  // their cell holds.
+  cap_regions_.clear();
+  for (const PriorityRegion& region : priority_) {
+    cap_regions_.emplace_back(cvFloor(region.box.x / scale_x_), cvFloor(region.box.y / scale_y_),
+                              cvCeil(region.box.width / scale_x_),
+                              cvCeil(region.box.height / scale_y_));
+  }
+  // Per cell, the tracks that may be dropped.
+  cell_count_.assign(static_cast<size_t>(cols) * rows, 0);
+  cell_members_.resize(static_cast<size_t>(cols) * rows);
+  for (std::vector<int>& members : cell_members_) members.clear();  // keeps their buffers
+  for (size_t i = 0; i < points_.size(); ++i) {
+    const cv::Point2f& p = points_[i];
+    const int c = std::clamp(static_cast<int>(p.y) / cell_h, 0, rows - 1) * cols +
+                  std::clamp(static_cast<int>(p.x) / cell_w, 0, cols - 1);
+    ++cell_count_[c];
+    const bool exempt = std::any_of(cap_regions_.begin(), cap_regions_.end(),
+                                    [&](const cv::Rect& r) { return r.contains(p); });
+    if (!exempt) cell_members_[c].push_back(static_cast<int>(i));
+  }
+  // The youngest go first: ids grow with a track's birth, and the oldest tracks carry the most
+  // frames of evidence.
+  drop_.assign(points_.size(), 0);
+  bool any = false;
+  for (size_t c = 0; c < cell_count_.size(); ++c) {
+    int excess = cell_count_[c] - cap;
+    if (excess <= 0) continue;
+    std::vector<int>& members = cell_members_[c];
+    std::sort(members.begin(), members.end(), [&](int a, int b) { return ids_[a] > ids_[b]; });
+    for (size_t k = 0; k < members.size() && excess > 0; ++k, --excess) {
+      drop_[members[k]] = 1;
+      any = true;
+    }
+  }
+  if (!any) return;
+  size_t kept = 0;
+  for (size_t i = 0; i < points_.size(); ++i) {
+    if (drop_[i]) continue;
+    points_[kept] = points_[i];
+    ids_[kept] = ids_[i];
+    velocities_[kept] = velocities_[i];
+    ++kept;
+  }
+  points_.resize(kept);
+  ids_.resize(kept);
+  velocities_.resize(kept);
 }
 
 void FeatureTracker::ResetOccupancy(int radius) {

@@ -24,6 +24,13 @@ struct FeatureTrackerOptions {
   int grid_rows = 9;
   // Cells are re-detected when their live tracks fall below this fraction of their share.
   double redetect_fraction = 0.7;
+  // A cell holding more than max_cell_factor x its share of live tracks drops its youngest
+  // beyond that, except those inside a priority region (an object's dense features). Where the
+  // image flow converges (reversing: the world contracts toward the focus of contraction), the
+  // tracks pile up in the cells around that point while the emptied cells are topped up, and
+  // the number of tracks, and the cost of tracking them, would grow without bound: on the
+  // synthetic `reverse` scene from 1066 to 3005 tracks in 60 frames. 0 = no cap; else >= 1.
+  double max_cell_factor = 2.0;
   // A cell whose last search found no new corner is searched again only this many frames
   // later (1 = every frame; >= 1): sky and plain road stay below their share and would be
   // searched every frame for nothing (on the shipped clip 37 of the 85 cells searched a frame
@@ -198,6 +205,8 @@ class FeatureTracker {
   void BuildPendingPyramid();
   void ForwardBackward();
   void Detect(const cv::Mat& gray);
+  // Drops the youngest live tracks of cells above max_cell_factor x share (see the option).
+  void CapCells(int share, int cell_w, int cell_h);
   // Occupancy image: 255 where a new feature may go (inside the border, outside the ignore
   // mask, farther than `radius` from every live track).
   void ResetOccupancy(int radius);
@@ -247,6 +256,8 @@ class FeatureTracker {
   std::vector<int> candidates_;  // tracks passing the forward checks
   cv::Mat occupancy_;
   std::vector<std::vector<int>> cell_members_;  // live track indices per grid cell
+  std::vector<cv::Rect> cap_regions_;           // CapCells: priority regions in tracked pixels
+  std::vector<char> drop_;                      // CapCells: per live track, 1 = dropped
   // Detection scratch: per-cell track counts, the cells to top up, one scratch per worker and
   // each cell's new corners.
   std::vector<int> cell_count_;

@@ -1,6 +1,9 @@
 #include "foeground/flow/feature_tracker.h"
 
+#include <cmath>
+#include <cstdio>
 #include <map>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 #include <Eigen/Eigenvalues>
@@ -471,6 +474,61 @@ TEST(FeatureTracker, BeginFinishIsTrackAndDiscardLeavesNoTrace) {
     if (k > 0) EXPECT_GT(got.size(), 200u) << "frame " << k;
     EXPECT_THROW(halves.FinishTrack(), std::logic_error);
   }
+}
+
+// Reversing, the world contracts toward the focus of contraction: tracks converge on the cells
+// around it while the cells they leave are topped up. Without a cap on a cell's tracks their
+// number, and the cost of tracking them, grows frame after frame; with it (max_cell_factor) it
+// stays within max_cell_factor x max_features, and the oldest tracks are the ones kept.
+TEST(FeatureTracker, ConvergingFlowKeepsTheTrackCountBounded) {
+  cv::Mat base(1440, 2560, CV_32F);
+  cv::RNG rng(11);
+  rng.fill(base, cv::RNG::UNIFORM, 0.0, 255.0);
+  cv::GaussianBlur(base, base, cv::Size(0, 0), 4.0);
+  cv::normalize(base, base, 0, 255, cv::NORM_MINMAX);
+  base.convertTo(base, CV_8U);
+  // Frame t: the base's centre seen at scale 0.98^t (a zoom out), 640 x 360; at t = 59 the
+  // view spans 2128 x 1197 px of the base.
+  auto frame = [&](int t) {
+    const double s = std::pow(0.98, t);
+    const cv::Mat m = (cv::Mat_<double>(2, 3) << s, 0, 320 - s * 1280, 0, s, 180 - s * 720);
+    cv::Mat out;
+    cv::warpAffine(base, out, m, cv::Size(640, 360), cv::INTER_LINEAR);
+    return out;
+  };
+  FeatureTrackerOptions capped;
+  capped.grid_cols = 8;
+  capped.grid_rows = 4;
+  capped.max_features = 320;  // a share of 10 per cell
+  FeatureTrackerOptions uncapped = capped;
+  uncapped.max_cell_factor = 0.0;
+  FeatureTracker with_cap(capped), without_cap(uncapped);
+  int most_capped = 0, most_uncapped = 0;
+  std::vector<FlowVector> last;
+  for (int t = 0; t < 60; ++t) {
+    const cv::Mat f = frame(t);
+    last = with_cap.Track(f);
+    without_cap.Track(f);
+    most_capped = std::max(most_capped, with_cap.num_live_tracks());
+    most_uncapped = std::max(most_uncapped, without_cap.num_live_tracks());
+  }
+  std::printf("[ converging ] live tracks at most: capped %d, uncapped %d\n", most_capped,
+              most_uncapped);
+  // At most 2 x 10 per cell over 32 cells: the cap applies before the top-up, which fills a
+  // cell to its share of 10 only. Measured: 439 capped, 864 uncapped (and still growing).
+  EXPECT_LE(most_capped, 2 * 10 * 32);
+  EXPECT_GT(most_uncapped, most_capped + 200);
+  // The flow is still measured: a zoom about the centre, d = (0.98 - 1) (p - c).
+  ASSERT_GT(last.size(), 200u);
+  int right = 0;
+  for (const FlowVector& v : last) {
+    const Eigen::Vector2d expected = -0.02 * (v.p0 - Eigen::Vector2d(319.5, 179.5));
+    right += ((v.p1 - v.p0) - expected).norm() < 0.2;
+  }
+  EXPECT_GT(right, 0.9 * last.size());
+  FeatureTrackerOptions bad;
+  bad.max_cell_factor = 0.5;
+  EXPECT_THROW(bad.Check(), std::invalid_argument);
 }
 
 }  // namespace
