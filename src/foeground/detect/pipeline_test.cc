@@ -1,5 +1,6 @@
 #include "foeground/detect/pipeline.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -13,6 +14,7 @@ namespace {
 
 struct Coverage {
   int tracks_on_objects = 0;  // flow vectors ending on a moving object, all frames
+  int most_vectors = 0;       // the most flow vectors in one frame
   long true_positive = 0, predicted = 0, truth = 0;  // mask pixels
   double F() const {
     return predicted + truth > 0 ? 2.0 * true_positive / static_cast<double>(predicted + truth)
@@ -29,6 +31,7 @@ Coverage RunPipeline(const synth::SynthSequence& seq, const PipelineOptions& opt
   for (int f = 0; f < seq.size(); ++f) {
     const synth::SynthFrame frame = seq.Render(f);
     const FrameResult r = pipeline.Process(frame.image);
+    c.most_vectors = std::max(c.most_vectors, static_cast<int>(r.vectors.size()));
     for (const FlowVector& v : r.vectors) {
       const cv::Point p(cvRound(v.p1.x()), cvRound(v.p1.y()));
       if (p.x >= 0 && p.y >= 0 && p.x < frame.object_ids.cols && p.y < frame.object_ids.rows &&
@@ -75,6 +78,24 @@ TEST(Pipeline, AttentionPutsTracksOnMovingObjects) {
   EXPECT_GT(with.tracks_on_objects, 2 * without.tracks_on_objects)
       << with.tracks_on_objects << " vs " << without.tracks_on_objects;
   EXPECT_GE(with.F(), without.F() - 0.02) << with.F() << " vs " << without.F();
+}
+
+// Reversing, the world contracts toward the focus of contraction and the tracks converge on
+// the cells around it; the tracker's cap on a cell's tracks (max_cell_factor) keeps their
+// number bounded, and the cost of tracking them with it. Measured here (640x360, 60 frames):
+// at most 1435 vectors a frame capped, 2397 uncapped (and still growing); mask F 0.780 vs
+// 0.786, the same within this short scene's noise (at 960x540: 0.837 vs 0.830; rendered for
+// 200 frames, 0.718 vs 0.564).
+TEST(Pipeline, ReversingKeepsTheTrackCountBounded) {
+  const synth::SynthSequence seq = SmallSequence("reverse", 60);
+  PipelineOptions capped;
+  PipelineOptions uncapped = capped;
+  uncapped.tracker.max_cell_factor = 0.0;
+  const Coverage with = RunPipeline(seq, capped), without = RunPipeline(seq, uncapped);
+  std::printf("[ reversing ] most vectors a frame %d capped, %d uncapped; F %.3f vs %.3f\n",
+              with.most_vectors, without.most_vectors, with.F(), without.F());
+  EXPECT_LT(with.most_vectors, 0.7 * without.most_vectors);
+  EXPECT_GE(with.F(), without.F() - 0.02);
 }
 
 // Dense region growing with a flow tolerance relative to the seed's flow: an oncoming car comes
