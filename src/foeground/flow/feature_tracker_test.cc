@@ -1,5 +1,6 @@
 #include "foeground/flow/feature_tracker.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -479,7 +480,7 @@ TEST(FeatureTracker, BeginFinishIsTrackAndDiscardLeavesNoTrace) {
 // Reversing, the world contracts toward the focus of contraction: tracks converge on the cells
 // around it while the cells they leave are topped up. Without a cap on a cell's tracks their
 // number, and the cost of tracking them, grows frame after frame; with it (max_cell_factor) it
-// stays within max_cell_factor x max_features, and the oldest tracks are the ones kept.
+// stays within max_cell_factor x max_features, and the youngest are the ones dropped.
 TEST(FeatureTracker, ConvergingFlowKeepsTheTrackCountBounded) {
   cv::Mat base(1440, 2560, CV_32F);
   cv::RNG rng(11);
@@ -503,21 +504,32 @@ TEST(FeatureTracker, ConvergingFlowKeepsTheTrackCountBounded) {
   FeatureTrackerOptions uncapped = capped;
   uncapped.max_cell_factor = 0.0;
   FeatureTracker with_cap(capped), without_cap(uncapped);
-  int most_capped = 0, most_uncapped = 0;
-  std::vector<FlowVector> last;
+  int most_capped = 0, most_uncapped = 0, first_ids = 0;
+  std::vector<FlowVector> last, last_uncapped;
   for (int t = 0; t < 60; ++t) {
     const cv::Mat f = frame(t);
     last = with_cap.Track(f);
-    without_cap.Track(f);
+    last_uncapped = without_cap.Track(f);
+    if (t == 0) first_ids = with_cap.num_live_tracks();  // ids 0 .. first_ids - 1
     most_capped = std::max(most_capped, with_cap.num_live_tracks());
     most_uncapped = std::max(most_uncapped, without_cap.num_live_tracks());
   }
-  std::printf("[ converging ] live tracks at most: capped %d, uncapped %d\n", most_capped,
-              most_uncapped);
+  auto from_first_frame = [&](const std::vector<FlowVector>& v) {
+    return std::count_if(v.begin(), v.end(),
+                         [&](const FlowVector& x) { return x.track_id < first_ids; });
+  };
+  std::printf(
+      "[ converging ] live tracks at most: capped %d, uncapped %d; tracks of frame 0 in the "
+      "last frame: %d capped, %d uncapped\n",
+      most_capped, most_uncapped, static_cast<int>(from_first_frame(last)),
+      static_cast<int>(from_first_frame(last_uncapped)));
   // At most 2 x 10 per cell over 32 cells: the cap applies before the top-up, which fills a
   // cell to its share of 10 only. Measured: 439 capped, 864 uncapped (and still growing).
   EXPECT_LE(most_capped, 2 * 10 * 32);
   EXPECT_GT(most_uncapped, most_capped + 200);
+  // The youngest go first: the cells around the centre hold the oldest tracks, and a quarter of
+  // the last frame's tracks are still frame 0's (measured 109; none would be if the oldest went).
+  EXPECT_GT(from_first_frame(last), 0.2 * last.size());
   // The flow is still measured: a zoom about the centre, d = (0.98 - 1) (p - c).
   ASSERT_GT(last.size(), 200u);
   int right = 0;
