@@ -528,7 +528,7 @@ TEST(FeatureTracker, ConvergingFlowKeepsTheTrackCountBounded) {
   EXPECT_LE(most_capped, 2 * 10 * 32);
   EXPECT_GT(most_uncapped, most_capped + 200);
   // The youngest go first: the cells around the centre hold the oldest tracks, and a quarter of
-  // the last frame's tracks are still frame 0's (measured 109; none would be if the oldest went).
+  // the last frame's tracks are still frame 0's (measured 109; 20 when the oldest go first).
   EXPECT_GT(from_first_frame(last), 0.2 * last.size());
   // The flow is still measured: a zoom about the centre, d = (0.98 - 1) (p - c).
   ASSERT_GT(last.size(), 200u);
