@@ -319,13 +319,7 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
   const int cell_w = (size_.width + cols - 1) / cols;
   const int cell_h = (size_.height + rows - 1) / rows;
 
-  CapCells(share, cell_w, cell_h);
-  cell_count_.assign(static_cast<size_t>(cols) * rows, 0);
-  for (const cv::Point2f& p : points_) {
-    const int cx = std::clamp(static_cast<int>(p.x) / cell_w, 0, cols - 1);
-    const int cy = std::clamp(static_cast<int>(p.y) / cell_h, 0, rows - 1);
-    ++cell_count_[cy * cols + cx];
-  }
+  CountAndCapCells(share, cell_w, cell_h);
   const size_t num_old = points_.size();
   seeded_.clear();
   // Priority regions first, so that the grid's wider spacing is kept around what they add.
@@ -385,42 +379,51 @@ void FeatureTracker::Detect(const cv::Mat& gray) {
   SeedVelocities(num_old, num_old, cell_w, cell_h);
 }
 
-void FeatureTracker::CapCells(int share, int cell_w, int cell_h) {
-  if (options_.max_cell_factor <= 0.0 || points_.empty()) return;
+int FeatureTracker::CellIndex(const cv::Point2f& p, int cell_w, int cell_h) const {
   const int cols = options_.grid_cols, rows = options_.grid_rows;
-  const int cap = static_cast<int>(std::floor(options_.max_cell_factor * share));
-  // The priority regions in tracked pixels: the tracks inside are an object's, kept whatever
-  // their cell holds.
-  cap_regions_.clear();
-  for (const PriorityRegion& region : priority_) {
-    cap_regions_.emplace_back(cvFloor(region.box.x / scale_x_), cvFloor(region.box.y / scale_y_),
-                              cvCeil(region.box.width / scale_x_),
-                              cvCeil(region.box.height / scale_y_));
+  return std::clamp(static_cast<int>(p.y) / cell_h, 0, rows - 1) * cols +
+         std::clamp(static_cast<int>(p.x) / cell_w, 0, cols - 1);
+}
+
+void FeatureTracker::CountAndCapCells(int share, int cell_w, int cell_h) {
+  const size_t cells = static_cast<size_t>(options_.grid_cols) * options_.grid_rows;
+  cell_count_.assign(cells, 0);
+  const bool capping = options_.max_cell_factor > 0.0;
+  if (capping) {
+    // The priority regions in tracked pixels: the tracks inside are an object's, kept whatever
+    // their cell holds.
+    cap_regions_.clear();
+    for (const PriorityRegion& region : priority_) {
+      cap_regions_.emplace_back(cvFloor(region.box.x / scale_x_), cvFloor(region.box.y / scale_y_),
+                                cvCeil(region.box.width / scale_x_),
+                                cvCeil(region.box.height / scale_y_));
+    }
+    cell_members_.resize(cells);
+    for (std::vector<int>& members : cell_members_) members.clear();  // keeps their buffers
   }
-  // Per cell, the tracks that may be dropped.
-  cell_count_.assign(static_cast<size_t>(cols) * rows, 0);
-  cell_members_.resize(static_cast<size_t>(cols) * rows);
-  for (std::vector<int>& members : cell_members_) members.clear();  // keeps their buffers
+  // Per cell, its live tracks, and those that may be dropped.
   for (size_t i = 0; i < points_.size(); ++i) {
     const cv::Point2f& p = points_[i];
-    const int c = std::clamp(static_cast<int>(p.y) / cell_h, 0, rows - 1) * cols +
-                  std::clamp(static_cast<int>(p.x) / cell_w, 0, cols - 1);
+    const int c = CellIndex(p, cell_w, cell_h);
     ++cell_count_[c];
-    const bool exempt = std::any_of(cap_regions_.begin(), cap_regions_.end(),
-                                    [&](const cv::Rect& r) { return r.contains(p); });
-    if (!exempt) cell_members_[c].push_back(static_cast<int>(i));
+    if (capping && std::none_of(cap_regions_.begin(), cap_regions_.end(),
+                                [&](const cv::Rect& r) { return r.contains(p); })) {
+      cell_members_[c].push_back(static_cast<int>(i));
+    }
   }
+  if (!capping) return;
   // The youngest go first: ids grow with a track's birth, and the oldest tracks carry the most
   // frames of evidence.
+  const int cap = static_cast<int>(std::floor(options_.max_cell_factor * share));
   drop_.assign(points_.size(), 0);
   bool any = false;
-  for (size_t c = 0; c < cell_count_.size(); ++c) {
-    int excess = cell_count_[c] - cap;
-    if (excess <= 0) continue;
+  for (size_t c = 0; c < cells; ++c) {
+    if (cell_count_[c] <= cap) continue;
     std::vector<int>& members = cell_members_[c];
     std::sort(members.begin(), members.end(), [&](int a, int b) { return ids_[a] > ids_[b]; });
-    for (size_t k = 0; k < members.size() && excess > 0; ++k, --excess) {
+    for (size_t k = 0; k < members.size() && cell_count_[c] > cap; ++k) {
       drop_[members[k]] = 1;
+      --cell_count_[c];
       any = true;
     }
   }
@@ -546,15 +549,14 @@ void FeatureTracker::DetectCell(const cv::Mat& gray, const cv::Rect& cell, int w
 void FeatureTracker::SeedVelocities(size_t num_old, size_t first, int cell_w, int cell_h) {
   if (num_old == 0 || first >= points_.size()) return;
   const int cols = options_.grid_cols, rows = options_.grid_rows;
-  cell_members_.assign(cols * rows, {});
+  cell_members_.resize(static_cast<size_t>(cols) * rows);
+  for (std::vector<int>& members : cell_members_) members.clear();  // keeps their buffers
   auto cell_of = [&](const cv::Point2f& p) {
-    const int cx = std::clamp(static_cast<int>(p.x) / cell_w, 0, cols - 1);
-    const int cy = std::clamp(static_cast<int>(p.y) / cell_h, 0, rows - 1);
-    return std::make_pair(cx, cy);
+    const int c = CellIndex(p, cell_w, cell_h);
+    return std::make_pair(c % cols, c / cols);
   };
   for (size_t i = 0; i < num_old; ++i) {
-    const auto [cx, cy] = cell_of(points_[i]);
-    cell_members_[cy * cols + cx].push_back(static_cast<int>(i));
+    cell_members_[CellIndex(points_[i], cell_w, cell_h)].push_back(static_cast<int>(i));
   }
   std::vector<float> vx, vy;
   auto median = [](std::vector<float>* v) {

@@ -205,8 +205,11 @@ class FeatureTracker {
   void BuildPendingPyramid();
   void ForwardBackward();
   void Detect(const cv::Mat& gray);
-  // Drops the youngest live tracks of cells above max_cell_factor x share (see the option).
-  void CapCells(int share, int cell_w, int cell_h);
+  // The grid cell (row-major index) of a tracked position.
+  int CellIndex(const cv::Point2f& p, int cell_w, int cell_h) const;
+  // Counts the live tracks per cell into cell_count_, after dropping the youngest of cells
+  // above max_cell_factor x share (see the option).
+  void CountAndCapCells(int share, int cell_w, int cell_h);
   // Occupancy image: 255 where a new feature may go (inside the border, outside the ignore
   // mask, farther than `radius` from every live track).
   void ResetOccupancy(int radius);
@@ -256,8 +259,8 @@ class FeatureTracker {
   std::vector<int> candidates_;  // tracks passing the forward checks
   cv::Mat occupancy_;
   std::vector<std::vector<int>> cell_members_;  // live track indices per grid cell
-  std::vector<cv::Rect> cap_regions_;           // CapCells: priority regions in tracked pixels
-  std::vector<char> drop_;                      // CapCells: per live track, 1 = dropped
+  std::vector<cv::Rect> cap_regions_;  // CountAndCapCells: priority regions, tracked pixels
+  std::vector<char> drop_;             // CountAndCapCells: per live track, 1 = dropped
   // Detection scratch: per-cell track counts, the cells to top up, one scratch per worker and
   // each cell's new corners.
   std::vector<int> cell_count_;
