@@ -231,6 +231,14 @@ void BindOptions(py::module_& m) {
       .def_readwrite("max_frame_px", &MaskRefineOptions::max_frame_px)
       .def_readwrite("seed_radius_px", &MaskRefineOptions::seed_radius_px);
 
+  OptionsClass<OutlineTrackOptions>(
+      m, "OutlineTrackOptions",
+      "Geometric mode's test for outline tracks, which the colour cut does not take as "
+      "foreground (C++ OutlineTrackOptions, flow/outline_tracks.h).")
+      .def_readwrite("patch_radius_px", &OutlineTrackOptions::patch_radius_px)
+      .def_readwrite("num_neighbors", &OutlineTrackOptions::num_neighbors)
+      .def_readwrite("ratio", &OutlineTrackOptions::ratio);
+
   using G = GeometricClassifierOptions;
   OptionsClass<G>(m, "GeometricOptions",
                   "mode='geometric' (C++ GeometricClassifierOptions, "
@@ -293,7 +301,8 @@ void BindOptions(py::module_& m) {
       .def_readwrite("carry_masks", &G::carry_masks)
       .def_readwrite("carry_min_flow_rad", &G::carry_min_flow_rad)
       .def_readwrite("carry_min_tracks", &G::carry_min_tracks)
-      .def_readwrite("refine", &G::refine);
+      .def_readwrite("refine", &G::refine)
+      .def_readwrite("outline", &G::outline);
 }
 
 }  // namespace foeground::python

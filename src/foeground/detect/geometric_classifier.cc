@@ -115,6 +115,7 @@ void GeometricClassifierOptions::Check() const {
   };
   ego.Check();
   refine.Check();
+  outline.Check();
   evidence.Check();
   unobservable_homography.Check();
   if (!(flow_noise_px > 0.0 && std::isfinite(flow_noise_px))) {
@@ -237,6 +238,10 @@ struct GeometricClassifier::Impl {
   // frame costs page faults and zeroing (the label image alone is 4 bytes per pixel).
   cv::Mat sparse, sparse_small, support;
   MaskRefineScratch refine_scratch;
+  OutlineTrackScratch outline_scratch;
+  std::vector<size_t> outline_candidates, outline_background;
+  std::vector<bool> outline;
+  std::vector<cv::Point> refine_seeds;
   cv::Mat fill_scratch;  // FillHoles' buffer
   // Groups whose dense support reaches farther than dense_support_px
   // (dense_support_flow_fraction): their hull's corners, or their tracks' end points for a
@@ -1152,12 +1157,25 @@ struct GeometricClassifier::Impl {
     if (have_dense && options.refine_masks) {
       std::vector<cv::Point>& static_points = refine_background;
       static_points.clear();
+      outline_candidates.clear();
+      outline_background.clear();
       for (size_t i = 0; i < n; ++i) {
+        if (r.labels[i] == VectorLabel::kMoving) outline_candidates.push_back(i);
         if (r.labels[i] != VectorLabel::kStatic) continue;
+        outline_background.push_back(i);
         static_points.emplace_back(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
       }
+      // The moving tracks the cut fixes as foreground: not the outline tracks, which sit on
+      // the background beside an object (options.outline).
+      FindOutlineTracks(prev_gray, gray, vectors, outline_candidates, outline_background,
+                        options.outline, &outline_scratch, &outline);
+      refine_seeds.clear();
+      for (size_t i : outline_candidates) {
+        if (outline[i]) continue;
+        refine_seeds.emplace_back(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
+      }
       const bool colour = image.type() == CV_8UC3 && image.size() == gray.size();
-      RefineMaskByAppearance(colour ? image : gray, moving_points, static_points, options.refine,
+      RefineMaskByAppearance(colour ? image : gray, refine_seeds, static_points, options.refine,
                              &refine_scratch, &r.mask);
     }
     if (options.fill_holes) FillHoles(&r.mask, &fill_scratch);

@@ -14,6 +14,7 @@
 #include "foeground/detect/track_evidence.h"
 #include "foeground/estimators/ego_motion.h"
 #include "foeground/estimators/homography_estimator.h"
+#include "foeground/flow/outline_tracks.h"
 #include "foeground/geometry/ground_plane.h"
 
 namespace foeground {
@@ -353,6 +354,18 @@ struct GeometricClassifierOptions {
   // else the gray one); without dense masks the regions are the tracks' and are kept as they are.
   bool refine_masks = true;
   MaskRefineOptions refine;
+  // The colour cut takes moving tracks as fixed foreground, except outline tracks
+  // (flow/outline_tracks.h): background points beside a moving object whose LK window follows
+  // the object's outline. As fixed foreground they pinned background into the cut and pulled
+  // its outline outward. Measured with `compare` (27 synthetic scenes, 960x540): mean mask F
+  // 0.8172 -> 0.8271, no scene down by more than 0.001 (crossing 0.728 -> 0.755 on seed 1,
+  // 0.739 -> 0.797 on seed 2); DAVIS 0.596 -> 0.639; object F (`eval`, seed 1) 0.596 -> 0.608.
+  // Ratio 0.9 / 0.8: 0.8251 / 0.8228; as fixed background instead: 0.8262; only tracks whose
+  // flow differs from the background's by >= 0.25 / 0.5 px: 0.8252 / 0.8238. Their labels stay
+  // moving (their flow is the object's, not a static point's): set static, seed 1's crossing,
+  // straight, lead-vehicle and oncoming measured 0.718 / 0.840 / 0.948 / 0.752 against 0.755 /
+  // 0.833 / 0.948 / 0.761. patch_radius_px 0 = off.
+  OutlineTrackOptions outline;
   // The mask's holes are filled (detect/mask_ops.h, FillHoles): background enclosed by a region
   // is the region's own surface that no test could claim, a car's windows and dark panels (the
   // colour cut gives glass, as dark as the road, to the background). Last, after the colour

@@ -1,2 +1,3 @@
-target_sources(foeground PRIVATE feature_tracker.cc)
+target_sources(foeground PRIVATE feature_tracker.cc outline_tracks.cc)
 foeground_test(flow_feature_tracker_test feature_tracker_test.cc)
+foeground_test(flow_outline_tracks_test outline_tracks_test.cc)
