@@ -203,6 +203,12 @@ def test_options_mirror_cpp_defaults():
     r = foeground.GeometricOptions(refine={"colour_bins": 64})
     with pytest.raises(ValueError, match="colour_bins"):
         r.check()
+    assert (g.outline.patch_radius_px, g.outline.num_neighbors, g.outline.ratio,
+            g.object_keep_area_fraction) == (3, 6, 1.0, 0.5)
+    with pytest.raises(ValueError, match="ratio"):
+        foeground.GeometricOptions(outline={"ratio": 0}).check()
+    with pytest.raises(ValueError, match="object_keep_area_fraction"):
+        foeground.GeometricOptions(object_keep_area_fraction=0).check()
     # Keyword construction, nested dicts, and check().
     g = foeground.GeometricOptions(min_object_area_px=100, ego={"min_points": 20})
     assert (g.min_object_area_px, g.ego.min_points, g.ego.max_rotation_deg) == (100, 20, 15.0)

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <limits>
 #include <stdexcept>
 #include <unordered_map>
 
@@ -157,6 +158,9 @@ void GeometricClassifierOptions::Check() const {
   if (min_object_area_px < 0) fail("min_object_area_px", "must be >= 0");
   if (!(min_object_area_m2 >= 0.0)) fail("min_object_area_m2", "must be >= 0");
   if (!(object_metric_max_distance_m > 0.0)) fail("object_metric_max_distance_m", "must be > 0");
+  if (!(object_keep_area_fraction > 0.0 && object_keep_area_fraction <= 1.0)) {
+    fail("object_keep_area_fraction", "must be in (0, 1]");
+  }
   if (!(aperture_max_inflation >= 1.0)) fail("aperture_max_inflation", "must be >= 1");
   if (min_support_tracks < 0) fail("min_support_tracks", "must be >= 0");
   if (still_min_frames < 0) fail("still_min_frames", "must be >= 0");
@@ -1546,6 +1550,9 @@ struct GeometricClassifier::Impl {
     return *X * *h;
   }
 
+  // Boxes of one object in consecutive frames overlap by more than this (IoU).
+  static constexpr double kObjectMatchIoU = 0.2;
+
   void Objects(FrameResult* r) {
     // Components of the mask's bounding box only (the rest is background), the same as over
     // the whole frame: most of the 1.5 ms that a 1280x720 frame took is saved.
@@ -1565,12 +1572,22 @@ struct GeometricClassifier::Impl {
       const std::optional<Eigen::Vector3d> foot = Foot(o.box, h);
       if (foot) o.distance_m = foot->dot(last_plane->direction);  // along the road
       const int area = components.Area(c);
-      bool keep = area >= options.min_object_area_px;
+      // The region's size as a fraction of what a new object needs (>= 1: big enough).
+      double size = options.min_object_area_px == 0
+                        ? std::numeric_limits<double>::infinity()
+                        : area / static_cast<double>(options.min_object_area_px);
       if (options.min_object_area_m2 > 0.0 && o.distance_m &&
           *o.distance_m <= options.object_metric_max_distance_m) {
         // The foot's depth along the optical axis sizes the region.
         const double metres_per_px = foot->z() / (0.5 * (K(0, 0) + K(1, 1)));
-        keep = area * metres_per_px * metres_per_px >= options.min_object_area_m2;
+        size = area * metres_per_px * metres_per_px / options.min_object_area_m2;
+      }
+      bool keep = size >= 1.0;
+      // A continuing object needs less (object_keep_area_fraction).
+      if (!keep && size >= options.object_keep_area_fraction) {
+        for (const DetectedObject& p : prev_objects) {
+          keep = keep || IoU(o.box, p.box) > kObjectMatchIoU;
+        }
       }
       if (!keep) continue;
       o.num_vectors = count[c];
@@ -1579,7 +1596,7 @@ struct GeometricClassifier::Impl {
     // Stable ids: greedy IoU matching with the previous frame's objects.
     std::vector<bool> used(prev_objects.size(), false);
     for (DetectedObject& o : objects) {
-      double best = 0.2;
+      double best = kObjectMatchIoU;
       int best_j = -1;
       for (size_t j = 0; j < prev_objects.size(); ++j) {
         if (used[j]) continue;

@@ -315,6 +315,15 @@ struct GeometricClassifierOptions {
   // m > 0.)
   double min_object_area_m2 = 0.5;
   double object_metric_max_distance_m = 40.0;
+  // Hysteresis on the two size rules: a region that overlaps one of the previous frame's
+  // objects (box IoU > 0.2) needs only this fraction of the size a new object needs, so that
+  // an object does not flicker out when its mask shrinks for a frame. On KITTI the car ahead
+  // at 20-25 m, 450-550 px of mask, fell out in frames 11, 27 and 29 once the outline tracks
+  // no longer held the saturated background beside it (`outline`); at 0.5 it is an object in
+  // every frame from 7 on, as before. Object F on the 9 synthetic scenes (seed 1, `eval`):
+  // mean 0.6078 -> 0.6079 (oncoming and stop-and-go +0.010, reverse -0.021: 7 more false
+  // objects). Masks do not change. (0, 1]; 1 = off.
+  double object_keep_area_fraction = 0.5;
   // A dense candidate region is kept only if this many moving tracks end in it (>= 1).
   int dense_min_tracks = 2;
   // Region growing from moving tracks: neighbouring pixels join when their dense flow differs

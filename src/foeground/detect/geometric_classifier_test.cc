@@ -940,6 +940,88 @@ TEST(GeometricClassifier, ObjectsNearTheCameraAreSizedInMetres) {
   EXPECT_TRUE(contains(p, kinds, World::kPedestrian));
 }
 
+// Size hysteresis (object_keep_area_fraction): the pedestrian's region shrinks when the
+// tracks on its upper half are lost (frames 9-10; at 10 km/h, so that it hardly grows as we
+// approach). Below the size a new object needs but above
+// half of it, it stays an object, with its id, while it overlaps its box of the frame before;
+// without the hysteresis it drops out; the same small region is no object for a classifier
+// that did not see it before. The threshold is set between the two measured region sizes.
+TEST(GeometricClassifier, ShrinkingObjectsKeepTheirIdNewSmallOnesAreDropped) {
+  World w;
+  w.speed_kmh = 10.0;
+  double cut_y = 1e9;  // image row: from frame 9 the pedestrian's tracks above it are lost
+  struct Frame {
+    FrameResult r;
+    std::vector<World::Kind> kinds;  // of r.vectors
+  };
+  auto run = [&](const GeometricClassifierOptions& o, int first, std::vector<Frame>* out) {
+    GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, o);
+    std::mt19937 rng(3);
+    std::vector<World::Kind> kinds;
+    out->clear();
+    for (int t = 1; t <= 10; ++t) {
+      std::vector<FlowVector> v = w.Vectors(t, &kinds, &rng);
+      if (t < first) continue;
+      Frame f;
+      std::vector<FlowVector> kept;
+      for (size_t i = 0; i < v.size(); ++i) {
+        if (t >= 9 && kinds[i] == World::kPedestrian && v[i].p1.y() < cut_y) continue;
+        kept.push_back(v[i]);
+        f.kinds.push_back(kinds[i]);
+      }
+      f.r = c.Classify(t, kept, {}, {});
+      out->push_back(std::move(f));
+    }
+  };
+  // The pedestrian's object (the one whose box holds most of its tracks' ends): its id and the
+  // area of the mask in its box; 0 without one.
+  auto pedestrian = [](const Frame& f, int* id) {
+    int best = 0, area = 0;
+    for (const DetectedObject& o : f.r.objects) {
+      int in = 0;
+      for (size_t i = 0; i < f.kinds.size(); ++i) {
+        const cv::Point p(cvRound(f.r.vectors[i].p1.x()), cvRound(f.r.vectors[i].p1.y()));
+        in += f.kinds[i] == World::kPedestrian && o.box.contains(p);
+      }
+      if (in <= best) continue;
+      best = in;
+      *id = o.id;
+      area = cv::countNonZero(f.r.mask(o.box));
+    }
+    return area;
+  };
+  GeometricClassifierOptions o = SparseOnly();
+  o.min_object_area_m2 = 0.0;  // the pixel rule only
+  o.min_object_area_px = 0;
+  std::vector<Frame> r;
+  run(o, 1, &r);
+  int id = -1;
+  ASSERT_GT(pedestrian(r[7], &id), 0);
+  for (const DetectedObject& b : r[7].r.objects) {
+    if (b.id == id) cut_y = b.box.y + 0.5 * b.box.height;
+  }
+  run(o, 1, &r);
+  const int full = pedestrian(r[7], &id), half = pedestrian(r[9], &id);
+  std::printf("[ pedestrian ] region %d px in frame 8, %d px in frame 10\n", full, half);
+  ASSERT_GT(full, 0);
+  ASSERT_GT(half, 0.6 * 0.5 * full);  // a threshold between them leaves room both ways
+  ASSERT_LT(half, 0.8 * full);
+  o.min_object_area_px = (full + half) / 2;
+  o.object_keep_area_fraction = 0.5;
+  run(o, 1, &r);
+  int id8 = -1, id10 = -2;
+  EXPECT_GT(pedestrian(r[7], &id8), 0);
+  EXPECT_GT(pedestrian(r[9], &id10), 0);
+  EXPECT_EQ(id8, id10);
+  o.object_keep_area_fraction = 1.0;
+  run(o, 1, &r);
+  EXPECT_GT(pedestrian(r[7], &id8), 0);
+  EXPECT_EQ(pedestrian(r[9], &id10), 0);
+  o.object_keep_area_fraction = 0.5;
+  run(o, 9, &r);  // a classifier that starts at frame 9 sees the small region only
+  EXPECT_EQ(pedestrian(r.back(), &id10), 0);
+}
+
 // Each bad value is rejected by Check() with a message that names the field.
 TEST(GeometricClassifier, RejectsBadMaskOptions) {
   using O = GeometricClassifierOptions;
@@ -957,6 +1039,8 @@ TEST(GeometricClassifier, RejectsBadMaskOptions) {
       {"dense_support_max_px", [](O* o) { o->dense_support_max_px = -1; }},
       {"min_object_area_m2", [](O* o) { o->min_object_area_m2 = -1.0; }},
       {"object_metric_max_distance_m", [](O* o) { o->object_metric_max_distance_m = 0.0; }},
+      {"object_keep_area_fraction", [](O* o) { o->object_keep_area_fraction = 0.0; }},
+      {"object_keep_area_fraction", [](O* o) { o->object_keep_area_fraction = 1.5; }},
       {"max_foe_sigma_px", [](O* o) { o->max_foe_sigma_px = 0.0; }},
       {"cluster_radius_px", [](O* o) { o->cluster_radius_px = 0.0; }},
       {"cluster_radius_flow_fraction", [](O* o) { o->cluster_radius_flow_fraction = -1.0; }},
