@@ -15,7 +15,7 @@ namespace foeground {
 // background. Taken as a point of the object (a seed of its mask), it pins background into the
 // mask and pulls the mask's outline outward by up to half an LK window. In the synthetic
 // scenes more than half of the moving-labelled tracks end outside their object's true mask,
-// most within 4 px of it (docs/compare.md, session 20).
+// about half of those within 4 px of it (README, "How the default mode works", step 8).
 //
 // The test compares two explanations of a small patch (smaller than the LK window, so that
 // beside the outline it holds background only): the patch of frame t-1 around the track's
