@@ -942,10 +942,10 @@ TEST(GeometricClassifier, ObjectsNearTheCameraAreSizedInMetres) {
 
 // Size hysteresis (object_keep_area_fraction): the pedestrian's region shrinks when the
 // tracks on its upper half are lost (frames 9-10; at 10 km/h, so that it hardly grows as we
-// approach). Below the size a new object needs but above
-// half of it, it stays an object, with its id, while it overlaps its box of the frame before;
-// without the hysteresis it drops out; the same small region is no object for a classifier
-// that did not see it before. The threshold is set between the two measured region sizes.
+// approach). Below the size a new object needs but above half of it, it stays an object, with
+// its id, while it overlaps its box of the frame before; without the hysteresis it drops out;
+// the same small region is no object for a classifier that did not see it before. The
+// threshold is set between the two measured region sizes.
 TEST(GeometricClassifier, ShrinkingObjectsKeepTheirIdNewSmallOnesAreDropped) {
   World w;
   w.speed_kmh = 10.0;

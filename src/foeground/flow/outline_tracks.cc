@@ -50,8 +50,8 @@ void FindOutlineTracks(const cv::Mat& prev_gray, const cv::Mat& gray,
   OutlineTrackScratch& s = *scratch;
   s.background_points.clear();
   for (size_t j : background) s.background_points.push_back(vectors.at(j).p0);
-  // Cells about as wide as the background tracks' spacing, so that the k nearest are a ring or
-  // two of cells away.
+  // Cells that hold about k background tracks each, so that the k nearest are found within a
+  // ring or two of cells.
   const double area = static_cast<double>(gray.cols) * gray.rows;
   const double cell = std::max(8.0, std::sqrt(area * k / s.background_points.size()));
   const NeighborGrid grid(s.background_points, cell);
