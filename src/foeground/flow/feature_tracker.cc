@@ -394,9 +394,7 @@ void FeatureTracker::CountAndCapCells(int share, int cell_w, int cell_h) {
     // their cell holds.
     cap_regions_.clear();
     for (const PriorityRegion& region : priority_) {
-      cap_regions_.emplace_back(cvFloor(region.box.x / scale_x_), cvFloor(region.box.y / scale_y_),
-                                cvCeil(region.box.width / scale_x_),
-                                cvCeil(region.box.height / scale_y_));
+      cap_regions_.push_back(ToTrackedPixels(region.box));
     }
     cell_members_.resize(cells);
     for (std::vector<int>& members : cell_members_) members.clear();  // keeps their buffers
@@ -459,6 +457,11 @@ void FeatureTracker::AddFeature(const cv::Point2f& p) {
   seeded_.push_back(0);
 }
 
+cv::Rect FeatureTracker::ToTrackedPixels(const cv::Rect& box) const {
+  return cv::Rect(cvFloor(box.x / scale_x_), cvFloor(box.y / scale_y_),
+                  cvCeil(box.width / scale_x_), cvCeil(box.height / scale_y_));
+}
+
 size_t FeatureTracker::DetectPriority(const cv::Mat& gray) {
   if (priority_.empty() || options_.priority_max_features <= 0) return 0;
   const size_t before = points_.size();
@@ -469,9 +472,7 @@ size_t FeatureTracker::DetectPriority(const cv::Mat& gray) {
   if (detect_scratch_.empty()) detect_scratch_.resize(1);
   for (const PriorityRegion& region : priority_) {
     // Regions come in input pixels; tracking may run on a smaller image.
-    const cv::Rect box(cvFloor(region.box.x / scale_x_), cvFloor(region.box.y / scale_y_),
-                       cvCeil(region.box.width / scale_x_), cvCeil(region.box.height / scale_y_));
-    const cv::Rect roi = box & frame;
+    const cv::Rect roi = ToTrackedPixels(region.box) & frame;
     if (roi.width < 3 || roi.height < 3 || roi.area() > max_area) continue;
     int have = 0;
     for (size_t i = 0; i < points_.size(); ++i) have += roi.contains(points_[i]);

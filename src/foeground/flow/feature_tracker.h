@@ -217,6 +217,9 @@ class FeatureTracker {
   void AddFeature(const cv::Point2f& p);
   // Tops up the priority regions; returns how many features it added.
   size_t DetectPriority(const cv::Mat& gray);
+  // A box in input pixels (a priority region's) in tracked pixels: its corner rounded down,
+  // its size up.
+  cv::Rect ToTrackedPixels(const cv::Rect& box) const;
   // A tracked image position in the input frame's pixels.
   Eigen::Vector2d ToInputPixels(const cv::Point2f& p) const;
   // New corners of one cell or region (its coordinates), at least min_distance apart, into
