@@ -12,24 +12,11 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "foeground/core/test_textures.h"
+
 namespace foeground::test_scene {
 
-// White noise blurred with `sigma_px`, then scaled to mean 128 and standard deviation
-// `contrast` grey levels (saturating): smooth enough for LK's brightness constancy, textured
-// everywhere so every pixel carries motion information, with the contrast of real scenery
-// (a min-max stretch would tie the contrast to the image size through the extremes).
-inline cv::Mat SmoothTexture(cv::Size size, double sigma_px, unsigned seed, double contrast = 50) {
-  cv::Mat noise(size, CV_32F);
-  cv::RNG rng(seed);
-  rng.fill(noise, cv::RNG::UNIFORM, 0.0, 255.0);
-  cv::GaussianBlur(noise, noise, cv::Size(0, 0), sigma_px);
-  cv::Scalar mean, stddev;
-  cv::meanStdDev(noise, mean, stddev);
-  const double scale = contrast / stddev[0];
-  cv::Mat out;
-  noise.convertTo(out, CV_8U, scale, 128.0 - mean[0] * scale);
-  return out;
-}
+using test_textures::SmoothTexture;
 
 // A colour texture: a shared SmoothTexture luminance (70 %) plus an independent one per channel
 // (30 %). The shared part keeps the grey-level contrast that grey-level methods see; the

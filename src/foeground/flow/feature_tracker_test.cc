@@ -11,19 +11,14 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "foeground/core/test_textures.h"
+
 namespace foeground {
 namespace {
 
 // Smooth random texture: white noise blurred so LK's brightness-constancy model holds.
 cv::Mat Texture(int w, int h, unsigned seed) {
-  cv::Mat noise(h, w, CV_32F);
-  cv::RNG rng(seed);
-  rng.fill(noise, cv::RNG::UNIFORM, 0.0, 255.0);
-  cv::GaussianBlur(noise, noise, cv::Size(0, 0), 2.0);
-  cv::normalize(noise, noise, 0, 255, cv::NORM_MINMAX);
-  cv::Mat out;
-  noise.convertTo(out, CV_8U);
-  return out;
+  return test_textures::StretchedTexture(cv::Size(w, h), 2.0, seed);
 }
 
 cv::Mat Shift(const cv::Mat& img, double dx, double dy) {

@@ -7,19 +7,14 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include "foeground/core/test_textures.h"
+
 namespace foeground {
 namespace {
 
 // Smooth random texture, 8-bit.
 cv::Mat Texture(int w, int h, unsigned seed) {
-  cv::Mat noise(h, w, CV_32F);
-  cv::RNG rng(seed);
-  rng.fill(noise, cv::RNG::UNIFORM, 0.0, 255.0);
-  cv::GaussianBlur(noise, noise, cv::Size(0, 0), 1.5);
-  cv::normalize(noise, noise, 0, 255, cv::NORM_MINMAX);
-  cv::Mat out;
-  noise.convertTo(out, CV_8U);
-  return out;
+  return test_textures::StretchedTexture(cv::Size(w, h), 1.5, seed);
 }
 
 // Two frames: a textured background moving by kBackground px a frame (an integer shift, so
@@ -138,7 +133,7 @@ TEST(OutlineTracks, FlagsLucasKanadeTracksThatFollowTheOutline) {
   std::vector<cv::Point2f> starts;
   for (int y = kObject0.y + 2; y < kObject0.br().y - 2; y += 2) {
     for (int d = 1; d <= 6; ++d) starts.emplace_back(kObject0.br().x - 1 + d, y);  // beside
-    for (int d = 6; d <= 12; d += 3) starts.emplace_back(kObject0.br().x - d, y);   // inside
+    for (int d = 6; d <= 12; d += 3) starts.emplace_back(kObject0.br().x - d, y);  // inside
   }
   std::vector<cv::Point2f> ends;
   std::vector<unsigned char> ok;
@@ -197,9 +192,9 @@ TEST(OutlineTracks, RejectsBadOptionsAndImages) {
   EXPECT_THROW(o.Check(), std::invalid_argument);
   cv::Mat colour;
   cv::cvtColor(f.cur, colour, cv::COLOR_GRAY2BGR);
-  EXPECT_THROW(FindOutlineTracks(f.prev, colour, v, {0}, {0}, OutlineTrackOptions(), &scratch,
-                                 &outline),
-               std::invalid_argument);
+  EXPECT_THROW(
+      FindOutlineTracks(f.prev, colour, v, {0}, {0}, OutlineTrackOptions(), &scratch, &outline),
+      std::invalid_argument);
 }
 
 }  // namespace
