@@ -8,13 +8,19 @@
 
 namespace foeground::test_textures {
 
-// White noise blurred with `sigma_px`, stretched to the full 0..255 range: smooth enough for
-// LK's brightness-constancy model to hold, textured everywhere.
-inline cv::Mat StretchedTexture(cv::Size size, double sigma_px, unsigned seed) {
+// Uniform white noise (0..255, float) blurred with `sigma_px`: what both textures below scale.
+inline cv::Mat BlurredNoise(cv::Size size, double sigma_px, unsigned seed) {
   cv::Mat noise(size, CV_32F);
   cv::RNG rng(seed);
   rng.fill(noise, cv::RNG::UNIFORM, 0.0, 255.0);
   cv::GaussianBlur(noise, noise, cv::Size(0, 0), sigma_px);
+  return noise;
+}
+
+// White noise blurred with `sigma_px`, stretched to the full 0..255 range: smooth enough for
+// LK's brightness-constancy model to hold, textured everywhere.
+inline cv::Mat StretchedTexture(cv::Size size, double sigma_px, unsigned seed) {
+  cv::Mat noise = BlurredNoise(size, sigma_px, seed);
   cv::normalize(noise, noise, 0, 255, cv::NORM_MINMAX);
   cv::Mat out;
   noise.convertTo(out, CV_8U);
@@ -26,10 +32,7 @@ inline cv::Mat StretchedTexture(cv::Size size, double sigma_px, unsigned seed) {
 // size (a min-max stretch, as StretchedTexture's, ties the contrast to the extremes and so to
 // the size).
 inline cv::Mat SmoothTexture(cv::Size size, double sigma_px, unsigned seed, double contrast = 50) {
-  cv::Mat noise(size, CV_32F);
-  cv::RNG rng(seed);
-  rng.fill(noise, cv::RNG::UNIFORM, 0.0, 255.0);
-  cv::GaussianBlur(noise, noise, cv::Size(0, 0), sigma_px);
+  const cv::Mat noise = BlurredNoise(size, sigma_px, seed);
   cv::Scalar mean, stddev;
   cv::meanStdDev(noise, mean, stddev);
   const double scale = contrast / stddev[0];
