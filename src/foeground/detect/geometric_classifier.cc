@@ -1179,7 +1179,15 @@ struct GeometricClassifier::Impl {
         refine_seeds.emplace_back(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
       }
       const bool colour = image.type() == CV_8UC3 && image.size() == gray.size();
-      RefineMaskByAppearance(colour ? image : gray, refine_seeds, static_points, options.refine,
+      // Where the translation is unobservable, the regions come from a background homography's
+      // residual, which parallax produces too, and are no evidence to hold pixels against their
+      // colour: no region prior there (DAVIS mask F 0.592 with it, 0.633 without). A vehicle
+      // that stands still keeps it (`stop-and-go` 0.934; without it in its stationary frames
+      // 0.920), although DAVIS's frames of a panning camera, also "stationary", lose with it
+      // (0.639 without the prior at all).
+      MaskRefineOptions refine = options.refine;
+      if (unobservable) refine.region_prior = 0.0;
+      RefineMaskByAppearance(colour ? image : gray, refine_seeds, static_points, refine,
                              &refine_scratch, &r.mask);
     }
     if (options.fill_holes) FillHoles(&r.mask, &fill_scratch);

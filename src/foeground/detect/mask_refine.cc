@@ -25,6 +25,10 @@ void MaskRefineOptions::Check() const {
   if (max_box_px < 64) fail("max_box_px", "must be >= 64");
   if (max_frame_px < max_box_px) fail("max_frame_px", "must be >= max_box_px");
   if (seed_radius_px < 0) fail("seed_radius_px", "must be >= 0");
+  if (!(region_prior >= 0.0) || !std::isfinite(region_prior)) {
+    fail("region_prior", "must be finite and >= 0");
+  }
+  if (region_prior_min_seeds < 0) fail("region_prior_min_seeds", "must be >= 0");
 }
 
 namespace {
@@ -202,10 +206,14 @@ void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& 
     if (box.y > 0) s.box_fixed.row(0).setTo(kFixedBackground);
     if (box.br().y < frame.height) s.box_fixed.row(h - 1).setTo(kFixedBackground);
     const int radius = options.seed_radius_px / factor;
+    int region_seeds = 0;
     for (const cv::Point& p : foreground_seeds) {
       if (!box.contains(p) || components.LabelAt(p) != c) continue;
       FixDisc((p - box.tl()) / factor, radius, kFixedForeground, &s.box_fixed);
+      ++region_seeds;
     }
+    const double region_prior =
+        region_seeds >= options.region_prior_min_seeds ? options.region_prior : 0.0;
     // Static tracks win over moving ones where they overlap: the moving label is the rarer
     // claim.
     for (const cv::Point& p : background_seeds) {
@@ -283,9 +291,10 @@ void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& 
         } else if (f[x] == kFixedBackground) {
           graph.AddTerminalWeights(i, 0, hard);
         } else {
-          // Cut from the source (labelled background) costs -log p_bg; cut from the sink
-          // (labelled foreground) costs -log p_fg.
-          graph.AddTerminalWeights(i, std::lround(data_units * s.cost_bg[b[x]]),
+          // Cut from the source (labelled background) costs -log p_bg, plus the region's prior
+          // for a pixel of the region; cut from the sink (labelled foreground) costs -log p_fg.
+          const double prior = region.ptr<unsigned char>(y)[x] ? region_prior : 0.0;
+          graph.AddTerminalWeights(i, std::lround(data_units * (s.cost_bg[b[x]] + prior)),
                                    std::lround(data_units * s.cost_fg[b[x]]));
         }
         if (x + 1 < w) {

@@ -16,7 +16,8 @@ namespace foeground {
 // a minimum cut that weighs, per pixel, how much its colour (or gray level) looks like the region's
 // against the surroundings' (histograms of the region and of the rest of the box), and, per pair of
 // neighbours, a cost for a boundary that falls away from a colour edge. Moving tracks are
-// fixed foreground and static tracks fixed background.
+// fixed foreground and static tracks fixed background. Unlike GrabCut, the region itself is
+// evidence too: a prior (region_prior) holds its pixels where colour barely decides.
 struct MaskRefineOptions {
   // The box around a region: its bounding box grown by margin_px + margin_fraction x its larger
   // side on every side (pixels; >= 1 and >= 0). The box's outermost pixels are fixed background;
@@ -41,6 +42,21 @@ struct MaskRefineOptions {
   int max_frame_px = 12000;
   // Seeds (tracks) fix the labels in a disc of this radius around them, pixels (>= 0).
   int seed_radius_px = 1;
+  // Prior log-odds, nats, that a pixel of the region (the mask before the cut) is foreground,
+  // added to the cost of cutting it out (>= 0; 0 = GrabCut's energy, in which the region only
+  // seeds the colour models). The motion mask is evidence of its own: a region pixel whose
+  // colour the two histograms barely tell apart (a shirt the colour of the building behind it,
+  // a grey cabin against grey walls) stays, and one clearly of the surroundings' colour still
+  // goes (at 0.7, when its colour is more than e^0.7 = 2 times likelier there).
+  // Only for regions with at least region_prior_min_seeds foreground seeds in them (>= 0): a
+  // region that few tracks vouch for is as often a handful of mislabelled tracks (on a sign
+  // against foliage) as an object, and its colour alone decides.
+  // Measured with `compare` over the 27 synthetic scenes of seeds 1-3 (mean mask F, 0.8271
+  // without the prior): 0.5 / 0.7 / 1.0 nats with 5 seeds 0.8435 / 0.8464 / 0.8401; at 0.7,
+  // 0 / 4 / 5 / 7 / 10 seeds 0.8442 / 0.8459 / 0.8464 / 0.8465 / 0.8457 (0 seeds: a sign on the
+  // KITTI clip became an object in frames 21-23).
+  double region_prior = 0.7;
+  int region_prior_min_seeds = 5;
 
   void Check() const;
 };

@@ -146,6 +146,40 @@ TEST(RefineMaskByAppearance, SeedsFixTheirLabels) {
   EXPECT_EQ(mask.at<unsigned char>(140, 140), 255);  // the object elsewhere is kept
 }
 
+// A car whose grey cabin is the colour of the grey wall around it, outlined by a dark frame,
+// over a red body: the region is the car, exactly. Every cabin pixel's colour is likelier in
+// the surroundings (all wall) than in the region (two thirds cabin), so GrabCut's energy gives
+// the cabin to the background; the region prior keeps it, once enough moving tracks vouch for
+// the region.
+TEST(RefineMaskByAppearance, RegionPriorKeepsPixelsOfAmbiguousColour) {
+  const cv::Rect car(130, 80, 60, 60), body(132, 120, 56, 18), cabin(132, 82, 56, 38);
+  const cv::Scalar wall(128, 128, 128);
+  Scene s = MakeScene(kSize, body, {40, 40, 200}, wall, wall, 7);
+  // The frame: the car's outermost 2 px, black.
+  cv::Mat frame_mask = cv::Mat::zeros(kSize, CV_8UC1);
+  frame_mask(car).setTo(255);
+  frame_mask(cv::Rect(car.x + 2, car.y + 2, car.width - 4, car.height - 4)).setTo(0);
+  s.image.setTo(cv::Scalar::all(0), frame_mask);
+  const std::vector<cv::Point> seeds = {
+      {140, 125}, {150, 130}, {160, 125}, {170, 130}, {180, 125}};  // on the body
+  auto cabin_kept = [&](double prior, size_t num_seeds) {
+    cv::Mat mask = cv::Mat::zeros(kSize, CV_8UC1);
+    mask(car).setTo(255);
+    MaskRefineOptions options;
+    options.max_box_px = options.max_frame_px = 20000;
+    options.region_prior = prior;
+    MaskRefineScratch scratch;
+    const std::vector<cv::Point> used(seeds.begin(), seeds.begin() + num_seeds);
+    RefineMaskByAppearance(s.image, used, {}, options, &scratch, &mask);
+    EXPECT_GE(cv::countNonZero(mask(body)), body.area() * 95 / 100);  // the body stays
+    return cv::countNonZero(mask(cabin)) / static_cast<double>(cabin.area());
+  };
+  ASSERT_EQ(MaskRefineOptions().region_prior_min_seeds, 5);
+  EXPECT_GT(cabin_kept(0.7, 5), 0.95);
+  EXPECT_LT(cabin_kept(0.0, 5), 0.05);
+  EXPECT_LT(cabin_kept(0.7, 4), 0.05);  // too few tracks: no prior
+}
+
 TEST(RefineMaskByAppearance, LargeBoxesAreCutAtReducedResolution) {
   // The region's box (the 220 x 140 px halo grown by a quarter of its larger side, clipped to
   // the frame) is cut at most 2000 px: factor 7 (the report says), so the outline may be off
@@ -256,6 +290,12 @@ TEST(RefineMaskByAppearance, RejectsBadInputsAndOptions) {
   o = MaskRefineOptions();
   o.margin_px = 0;
   EXPECT_NE(message(o).find("margin_px"), std::string::npos);
+  o = MaskRefineOptions();
+  o.region_prior = -0.1;
+  EXPECT_NE(message(o).find("region_prior"), std::string::npos);
+  o = MaskRefineOptions();
+  o.region_prior_min_seeds = -1;
+  EXPECT_NE(message(o).find("region_prior_min_seeds"), std::string::npos);
 }
 
 }  // namespace

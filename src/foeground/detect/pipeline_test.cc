@@ -119,9 +119,10 @@ TEST(Pipeline, RelativeGrowthToleranceFillsAnOncomingCarsPanels) {
 
 // The appearance refinement (detect/mask_refine.h) of the dense masks: the hull of the tracks
 // of the car ahead spans the buildings and the sky between them, which the cut by colour
-// removes. Measured here (640x360, 40 frames): straight F 0.865 vs 0.751, precision 0.858 vs
-// 0.628; crossing F 0.614 vs 0.567, precision 0.603 vs 0.566. About half the smaller gains is
-// asserted. (Before session 18 crossing read F 0.607 vs 0.530, precision 0.595 vs 0.489: the
+// removes. Measured here (640x360, 40 frames): straight F 0.882 vs 0.751, precision 0.880 vs
+// 0.628; crossing F 0.646 vs 0.569, precision 0.733 vs 0.570 (session 22, with the region
+// prior; before it straight F 0.865, crossing 0.614). About half the smaller gains of session 18
+// is asserted. (Before session 18 crossing read F 0.607 vs 0.530, precision 0.595 vs 0.489: the
 // track sums' restart where a track's flow jumps, track_jump_sigmas, now keeps out much of the
 // background the cut used to remove.)
 TEST(Pipeline, AppearanceRefinementRaisesMaskPrecisionAndF) {
@@ -144,15 +145,17 @@ TEST(Pipeline, AppearanceRefinementRaisesMaskPrecisionAndF) {
 // track: its mask is the hull of the rear tracks unless the dense pixels may reach past them.
 // Around a fast-flowing group they may (dense_support_flow_fraction), and the holes the colour
 // cut leaves in the car (its windows) are filled (fill_holes). Measured here (640x360, 30
-// frames): mask F 0.862, with the 12 px support only 0.822, with the holes left 0.854; about
+// frames): mask F 0.859, with the 12 px support only 0.822, with the holes left 0.851; about
 // half of each gain is asserted. Without the masks carried over frames, which here keep most of
 // what the wide support adds (with them: 0.927, 12 px support 0.936, holes left 0.899; over the
 // 27 synthetic scenes at 960x540 the wide support still gains with them, mean F 0.8008 ->
-// 0.8036).
+// 0.8036). Without the colour cut's region prior too, which keeps most of the windows the cut
+// used to leave as holes (with it: 0.893, 12 px support 0.854, holes left 0.891).
 TEST(Pipeline, FastGroupsDenseSupportAndFilledHolesCoverANearCar) {
   const synth::SynthSequence seq = SmallSequence("overtake", 30);
   PipelineOptions on;
   on.geometric.carry_masks = false;
+  on.geometric.refine.region_prior = 0.0;
   PipelineOptions narrow = on;
   narrow.geometric.dense_support_flow_fraction = 0.0;
   PipelineOptions holes = on;
