@@ -229,7 +229,9 @@ void BindOptions(py::module_& m) {
       .def_readwrite("min_region_px", &MaskRefineOptions::min_region_px)
       .def_readwrite("max_box_px", &MaskRefineOptions::max_box_px)
       .def_readwrite("max_frame_px", &MaskRefineOptions::max_frame_px)
-      .def_readwrite("seed_radius_px", &MaskRefineOptions::seed_radius_px);
+      .def_readwrite("seed_radius_px", &MaskRefineOptions::seed_radius_px)
+      .def_readwrite("region_prior", &MaskRefineOptions::region_prior)
+      .def_readwrite("region_prior_min_seeds", &MaskRefineOptions::region_prior_min_seeds);
 
   OptionsClass<OutlineTrackOptions>(
       m, "OutlineTrackOptions",

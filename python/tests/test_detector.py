@@ -203,6 +203,9 @@ def test_options_mirror_cpp_defaults():
     r = foeground.GeometricOptions(refine={"colour_bins": 64})
     with pytest.raises(ValueError, match="colour_bins"):
         r.check()
+    assert (g.refine.region_prior, g.refine.region_prior_min_seeds) == (0.7, 5)
+    with pytest.raises(ValueError, match="region_prior"):
+        foeground.GeometricOptions(refine={"region_prior": -1.0}).check()
     assert (g.outline.patch_radius_px, g.outline.num_neighbors, g.outline.ratio,
             g.object_keep_area_fraction) == (3, 6, 1.0, 0.5)
     with pytest.raises(ValueError, match="ratio"):
