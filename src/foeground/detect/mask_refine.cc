@@ -284,6 +284,7 @@ void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& 
     for (int y = 0; y < h; ++y) {
       const unsigned char* f = s.box_fixed.ptr<unsigned char>(y);
       const int* b = s.box_bins.data() + static_cast<size_t>(y) * w;
+      const unsigned char* r = region.ptr<unsigned char>(y);
       for (int x = 0; x < w; ++x) {
         const int i = y * w + x;
         if (f[x] == kFixedForeground) {
@@ -293,7 +294,7 @@ void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& 
         } else {
           // Cut from the source (labelled background) costs -log p_bg, plus the region's prior
           // for a pixel of the region; cut from the sink (labelled foreground) costs -log p_fg.
-          const double prior = region.ptr<unsigned char>(y)[x] ? region_prior : 0.0;
+          const double prior = r[x] ? region_prior : 0.0;
           graph.AddTerminalWeights(i, std::lround(data_units * (s.cost_bg[b[x]] + prior)),
                                    std::lround(data_units * s.cost_fg[b[x]]));
         }
