@@ -190,6 +190,9 @@ void GeometricClassifierOptions::Check() const {
     fail("carry_min_flow_rad", "must be finite and >= 0");
   }
   if (carry_min_tracks < 2) fail("carry_min_tracks", "must be >= 2");
+  if (!(carry_max_scale > 1.0) || !std::isfinite(carry_max_scale)) {
+    fail("carry_max_scale", "must be finite and > 1");
+  }
   if (!(cluster_expansion_min_flow_px >= 0.0)) {
     fail("cluster_expansion_min_flow_px", "must be >= 0");
   }
@@ -1227,9 +1230,10 @@ struct GeometricClassifier::Impl {
         carry_to.push_back(vectors[i].p1);
       }
       const ScaleTranslationReport fit = FitScaleTranslation(carry_from, carry_to, fit_options);
-      // A region's size changes by far less than this in a frame; beyond, the tracks are not one
-      // rigid object's.
-      if (!fit.success || !(fit.scale > 0.7 && fit.scale < 1.4)) continue;
+      if (!fit.success ||
+          !(fit.scale >= 1.0 / options.carry_max_scale && fit.scale <= options.carry_max_scale)) {
+        continue;
+      }
       carry_flow.clear();
       for (size_t k : fit.inliers) carry_flow.push_back(d[m[k]].norm());
       if (Median(carry_flow) < options.carry_min_flow_rad * focal) continue;

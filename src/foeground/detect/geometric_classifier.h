@@ -404,6 +404,14 @@ struct GeometricClassifierOptions {
   double carry_min_flow_rad = 0.005;
   // ... and at least this many moving tracks in the region at t-1 (>= 2).
   int carry_min_tracks = 3;
+  // ... and only when the fitted scale change is within [1 / carry_max_scale, carry_max_scale]
+  // (> 1); beyond it the tracks are not one rigid object's. A near car leaving the image beside
+  // us grows that fast: on `oncoming` (seed 1, 960x540, 20 frames/s) the last near car's
+  // tracks spread from 49 to 72 px between frames 55 and 56 (scale ~1.47); at the former bound
+  // of 1.4 it was not carried, and its mask in frame 56 kept 0.13 of the car (0.95 at 2.0).
+  // Over the 27 synthetic scenes (`compare`, mean mask F) 1.4: 0.8464, 2.0: 0.8469 (only
+  // `oncoming` changed: seed 1 0.830 -> 0.841, seed 3 0.826 -> 0.831), 3.0: as 2.0.
+  double carry_max_scale = 2.0;
 
   void Check() const;
 };

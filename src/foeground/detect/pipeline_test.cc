@@ -23,6 +23,7 @@ struct Coverage {
   double Precision() const {
     return predicted > 0 ? true_positive / static_cast<double>(predicted) : 0.0;
   }
+  double Recall() const { return truth > 0 ? true_positive / static_cast<double>(truth) : 0.0; }
 };
 
 Coverage RunPipeline(const synth::SynthSequence& seq, const PipelineOptions& options) {
@@ -186,6 +187,23 @@ TEST(Pipeline, CarriedMasksKeepWhatANearCarsTracksLost) {
   EXPECT_EQ(slow.predicted, slow_without.predicted);
   EXPECT_EQ(slow.true_positive, slow_without.true_positive);
   EXPECT_GT(slow.true_positive, 0);
+}
+
+// A near car passing beside us grows fast as it leaves the image: the last near car of
+// `oncoming` spreads its tracks by about half between two frames. Its mask is carried while the
+// fitted scale change is within carry_max_scale; at the former bound of 1.4 it was dropped, and
+// the frame's mask kept only its sill (960x540 seed 1, frame 56: 0.13 of the car, 0.95 now).
+// Measured here (640x360, 60 frames): mask F 0.8482 vs 0.8428, recall 0.762 vs 0.749; about
+// half the gain is asserted.
+TEST(Pipeline, CarriedMasksFollowANearCarLeavingTheImage) {
+  const synth::SynthSequence seq = SmallSequence("oncoming", 60);
+  PipelineOptions on;
+  PipelineOptions tight = on;
+  tight.geometric.carry_max_scale = 1.4;
+  const Coverage with = RunPipeline(seq, on), without = RunPipeline(seq, tight);
+  std::printf("[ carry    ] oncoming F %.4f, recall %.4f vs %.4f, %.4f at 1.4\n", with.F(),
+              with.Recall(), without.F(), without.Recall());
+  EXPECT_GT(with.F(), without.F() + 0.0025) << with.F() << " vs " << without.F();
 }
 
 // Everything a FrameResult says, compared exactly; "" when equal, else the first difference.
