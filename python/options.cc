@@ -305,6 +305,7 @@ void BindOptions(py::module_& m) {
       .def_readwrite("carry_min_flow_rad", &G::carry_min_flow_rad)
       .def_readwrite("carry_min_tracks", &G::carry_min_tracks)
       .def_readwrite("carry_max_scale", &G::carry_max_scale)
+      .def_readwrite("carry_still_max_rotation_deg", &G::carry_still_max_rotation_deg)
       .def_readwrite("refine", &G::refine)
       .def_readwrite("outline", &G::outline);
 }

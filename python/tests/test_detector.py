@@ -212,7 +212,10 @@ def test_options_mirror_cpp_defaults():
         foeground.GeometricOptions(outline={"ratio": 0}).check()
     with pytest.raises(ValueError, match="object_keep_area_fraction"):
         foeground.GeometricOptions(object_keep_area_fraction=0).check()
-    assert (g.carry_max_scale, g.carry_min_tracks) == (2.0, 3)
+    assert (g.carry_max_scale, g.carry_min_tracks, g.carry_still_max_rotation_deg) == (
+        2.0, 3, 0.1)
+    with pytest.raises(ValueError, match="carry_still_max_rotation_deg"):
+        foeground.GeometricOptions(carry_still_max_rotation_deg=-1.0).check()
     with pytest.raises(ValueError, match="carry_max_scale"):
         foeground.GeometricOptions(carry_max_scale=1.0).check()
     # Keyword construction, nested dicts, and check().

@@ -65,6 +65,11 @@ bool Expands(const Expansion& e, size_t a, size_t b, double tol_px, double tol_r
   return residual.norm() <= tol_px + tol_rel * std::max(fa, fb);
 }
 
+// Angle of a rotation matrix, degrees.
+double RotationDeg(const Eigen::Matrix3d& R) {
+  return Eigen::AngleAxisd(R).angle() * 180.0 / EIGEN_PI;
+}
+
 // Single linkage over points closer than a link radius whose flows differ by less than
 // tol_px + tol_rel x the larger flow: one rigid object moves coherently, two neighbouring ones
 // rarely alike. The link radius of a pair is the larger of its two points' `link_radius`
@@ -190,6 +195,9 @@ void GeometricClassifierOptions::Check() const {
     fail("carry_min_flow_rad", "must be finite and >= 0");
   }
   if (carry_min_tracks < 2) fail("carry_min_tracks", "must be >= 2");
+  if (!(carry_still_max_rotation_deg >= 0.0) || !std::isfinite(carry_still_max_rotation_deg)) {
+    fail("carry_still_max_rotation_deg", "must be finite and >= 0");
+  }
   if (!(carry_max_scale > 1.0) || !std::isfinite(carry_max_scale)) {
     fail("carry_max_scale", "must be finite and > 1");
   }
@@ -1158,7 +1166,10 @@ struct GeometricClassifier::Impl {
     }
     cv::bitwise_or(r.mask, sparse, r.mask);
     const bool carries = have_dense && options.refine_masks && options.carry_masks;
-    if (carries && carry_frame == frame_index - 1 && !ego.stationary && !unobservable) {
+    // A vehicle standing still carries too (carry_still_max_rotation_deg), a panning camera
+    // that the translation test also calls stationary does not.
+    const bool still = ego.stationary && RotationDeg(ego.R) < options.carry_still_max_rotation_deg;
+    if (carries && carry_frame == frame_index - 1 && (!ego.stationary || still) && !unobservable) {
       CarryMasks(vectors, d, r.labels, &r.mask);
     }
     if (have_dense && options.refine_masks) {

@@ -392,8 +392,9 @@ struct GeometricClassifierOptions {
   // regions before the colour cut, which re-cuts it with them. What one frame's evidence misses
   // of a near object that an earlier frame had (a cabin whose corners lost their tracks, the
   // body of a car whose tracks LK lost at 40-100 px per frame) is kept while the object's
-  // tracks move. Only with dense masks and the refinement, not while stationary or in the
-  // unobservable-translation fallback, and only after a frame that had them (no gap).
+  // tracks move. Only with dense masks and the refinement, not in the unobservable-translation
+  // fallback nor while a stationary camera turns (carry_still_max_rotation_deg), and only after
+  // a frame that had them (no gap).
   bool carry_masks = true;
   // ... only for regions whose moving tracks (after the fit's trim) flow at a median de-rotated
   // rate of at least this, radians per frame (flow / focal length; 0.005 is 3.8 px per frame at
@@ -412,6 +413,16 @@ struct GeometricClassifierOptions {
   // Over the 27 synthetic scenes (`compare`, mean mask F) 1.4: 0.8464, 2.0: 0.8469 (only
   // `oncoming` changed: seed 1 0.830 -> 0.841, seed 3 0.826 -> 0.831), 3.0: as 2.0.
   double carry_max_scale = 2.0;
+  // ... and while the vehicle stands still (EgoMotion.stationary), when the camera turns by less
+  // than this, degrees per frame (>= 0; 0 = never while stationary): a vehicle standing still
+  // does not turn, a panning camera, which the translation test calls stationary too, does (the
+  // DAVIS clip's such frames turn 0.66-0.90 degrees a frame, `stop-and-go`'s stop at most 0.015).
+  // A car crossing in front of a stopped vehicle enters the image with tracks on its front
+  // only; its mask from the frames before keeps its body. Measured with `compare` over the 27
+  // synthetic scenes (mean mask F): 0.8469 -> 0.8492; only `stop-and-go` changed (0.934 / 0.936
+  // / 0.912 -> 0.960 / 0.933 / 0.950, seeds 1-3); DAVIS 0.6326 either way (0.6305 carrying in
+  // its panning frames too).
+  double carry_still_max_rotation_deg = 0.1;
 
   void Check() const;
 };

@@ -1053,6 +1053,7 @@ TEST(GeometricClassifier, RejectsBadMaskOptions) {
        [](O* o) { o->carry_min_flow_rad = std::numeric_limits<double>::infinity(); }},
       {"carry_min_tracks", [](O* o) { o->carry_min_tracks = 1; }},
       {"carry_max_scale", [](O* o) { o->carry_max_scale = 1.0; }},
+      {"carry_still_max_rotation_deg", [](O* o) { o->carry_still_max_rotation_deg = -0.1; }},
       {"carry_max_scale",
        [](O* o) { o->carry_max_scale = std::numeric_limits<double>::infinity(); }},
       {"support_radius_px", [](O* o) { o->support_radius_px = 0.0; }},

@@ -206,6 +206,21 @@ TEST(Pipeline, CarriedMasksFollowANearCarLeavingTheImage) {
   EXPECT_GT(with.F(), without.F() + 0.0025) << with.F() << " vs " << without.F();
 }
 
+// A vehicle standing still carries its masks too (carry_still_max_rotation_deg): the car that
+// crosses in front of the stopped vehicle of `stop-and-go` enters the image with tracks on its
+// front only, and its mask from the frames before keeps its body. Measured here (640x360, 40
+// frames): mask F 0.9650 vs 0.9618, recall 0.955 vs 0.951; about half the gain is asserted.
+TEST(Pipeline, CarriedMasksKeepACarCrossingInFrontOfAStoppedVehicle) {
+  const synth::SynthSequence seq = SmallSequence("stop-and-go", 40);
+  PipelineOptions on;
+  PipelineOptions moving_only = on;
+  moving_only.geometric.carry_still_max_rotation_deg = 0.0;
+  const Coverage with = RunPipeline(seq, on), without = RunPipeline(seq, moving_only);
+  std::printf("[ carry    ] stop-and-go F %.4f, recall %.4f vs %.4f, %.4f not while stopped\n",
+              with.F(), with.Recall(), without.F(), without.Recall());
+  EXPECT_GT(with.F(), without.F() + 0.0015) << with.F() << " vs " << without.F();
+}
+
 // Everything a FrameResult says, compared exactly; "" when equal, else the first difference.
 std::string Difference(const FrameResult& a, const FrameResult& b) {
   if (a.frame_index != b.frame_index) return "frame_index";
