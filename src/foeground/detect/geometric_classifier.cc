@@ -195,11 +195,11 @@ void GeometricClassifierOptions::Check() const {
     fail("carry_min_flow_rad", "must be finite and >= 0");
   }
   if (carry_min_tracks < 2) fail("carry_min_tracks", "must be >= 2");
-  if (!(carry_still_max_rotation_deg >= 0.0) || !std::isfinite(carry_still_max_rotation_deg)) {
-    fail("carry_still_max_rotation_deg", "must be finite and >= 0");
-  }
   if (!(carry_max_scale > 1.0) || !std::isfinite(carry_max_scale)) {
     fail("carry_max_scale", "must be finite and > 1");
+  }
+  if (!(carry_still_max_rotation_deg >= 0.0) || !std::isfinite(carry_still_max_rotation_deg)) {
+    fail("carry_still_max_rotation_deg", "must be finite and >= 0");
   }
   if (!(cluster_expansion_min_flow_px >= 0.0)) {
     fail("cluster_expansion_min_flow_px", "must be >= 0");
@@ -1168,8 +1168,8 @@ struct GeometricClassifier::Impl {
     const bool carries = have_dense && options.refine_masks && options.carry_masks;
     // A vehicle standing still carries too (carry_still_max_rotation_deg), a panning camera
     // that the translation test also calls stationary does not.
-    const bool still = ego.stationary && RotationDeg(ego.R) < options.carry_still_max_rotation_deg;
-    if (carries && carry_frame == frame_index - 1 && (!ego.stationary || still) && !unobservable) {
+    if (carries && carry_frame == frame_index - 1 && !unobservable &&
+        (!ego.stationary || RotationDeg(ego.R) < options.carry_still_max_rotation_deg)) {
       CarryMasks(vectors, d, r.labels, &r.mask);
     }
     if (have_dense && options.refine_masks) {
