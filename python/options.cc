@@ -306,6 +306,7 @@ void BindOptions(py::module_& m) {
       .def_readwrite("carry_min_tracks", &G::carry_min_tracks)
       .def_readwrite("carry_max_scale", &G::carry_max_scale)
       .def_readwrite("carry_still_max_rotation_deg", &G::carry_still_max_rotation_deg)
+      .def_readwrite("carry_veto_radius_px", &G::carry_veto_radius_px)
       .def_readwrite("refine", &G::refine)
       .def_readwrite("outline", &G::outline);
 }

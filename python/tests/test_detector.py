@@ -218,6 +218,9 @@ def test_options_mirror_cpp_defaults():
         foeground.GeometricOptions(carry_still_max_rotation_deg=-1.0).check()
     with pytest.raises(ValueError, match="carry_max_scale"):
         foeground.GeometricOptions(carry_max_scale=1.0).check()
+    assert g.carry_veto_radius_px == 7.0
+    with pytest.raises(ValueError, match="carry_veto_radius_px"):
+        foeground.GeometricOptions(carry_veto_radius_px=-1.0).check()
     # Keyword construction, nested dicts, and check().
     g = foeground.GeometricOptions(min_object_area_px=100, ego={"min_points": 20})
     assert (g.min_object_area_px, g.ego.min_points, g.ego.max_rotation_deg) == (100, 20, 15.0)

@@ -201,6 +201,9 @@ void GeometricClassifierOptions::Check() const {
   if (!(carry_still_max_rotation_deg >= 0.0) || !std::isfinite(carry_still_max_rotation_deg)) {
     fail("carry_still_max_rotation_deg", "must be finite and >= 0");
   }
+  if (!(carry_veto_radius_px >= 0.0) || !std::isfinite(carry_veto_radius_px)) {
+    fail("carry_veto_radius_px", "must be finite and >= 0");
+  }
   if (!(cluster_expansion_min_flow_px >= 0.0)) {
     fail("cluster_expansion_min_flow_px", "must be >= 0");
   }
@@ -278,6 +281,7 @@ struct GeometricClassifier::Impl {
   int carry_frame = -2;
   std::vector<std::vector<size_t>> carry_members;
   std::vector<Eigen::Vector2d> carry_from, carry_to;
+  cv::Mat carried;  // CarryMasks: one region, moved, in its box
   std::vector<double> carry_flow;
 
   Impl(const Camera& cam, std::optional<double> h, std::optional<double> f, cv::Size s,
@@ -1259,13 +1263,33 @@ struct GeometricClassifier::Impl {
                    cv::Point(static_cast<int>(std::ceil(s * (b.x + b.width) + t.x())) + 1,
                              static_cast<int>(std::ceil(s * (b.y + b.height) + t.y())) + 1)) &
           cv::Rect(0, 0, mask->cols, mask->rows);
+      if (moved.empty()) continue;
+      carried.create(moved.size(), CV_8UC1);
       for (int y = moved.y; y < moved.y + moved.height; ++y) {
-        unsigned char* row = mask->ptr<unsigned char>(y);
+        unsigned char* row = carried.ptr<unsigned char>(y - moved.y);
         const int sy = cvRound((y - t.y()) / s);
         for (int x = moved.x; x < moved.x + moved.width; ++x) {
-          if (cc.LabelAt(cv::Point(cvRound((x - t.x()) / s), sy)) == c) row[x] = 255;
+          row[x - moved.x] = cc.LabelAt(cv::Point(cvRound((x - t.x()) / s), sy)) == c ? 255 : 0;
         }
       }
+      // Not where a static track of the region moved otherwise (carry_veto_radius_px): there
+      // the region held background at t - 1, which the motion would carry along.
+      if (options.carry_veto_radius_px > 0) {
+        const int radius = cvRound(options.carry_veto_radius_px * s);
+        for (size_t i = 0; i < vectors.size(); ++i) {
+          if (labels[i] != VectorLabel::kStatic) continue;
+          const Eigen::Vector2d& p0 = vectors[i].p0;
+          if (cc.LabelAt(cv::Point(cvRound(p0.x()), cvRound(p0.y()))) != c) continue;
+          const Eigen::Vector2d to = s * p0 + t;
+          const double tolerance = options.cluster_flow_tolerance_px +
+                                   options.cluster_flow_tolerance_rel * (to - p0).norm();
+          if ((vectors[i].p1 - to).norm() <= tolerance) continue;
+          cv::circle(carried, cv::Point(cvRound(to.x()) - moved.x, cvRound(to.y()) - moved.y),
+                     radius, 0, cv::FILLED);
+        }
+      }
+      cv::Mat target = (*mask)(moved);
+      cv::bitwise_or(target, carried, target);
     }
   }
 

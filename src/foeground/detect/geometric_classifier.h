@@ -423,6 +423,21 @@ struct GeometricClassifierOptions {
   // / 0.912 -> 0.960 / 0.933 / 0.950, seeds 1-3); DAVIS 0.6326 either way (0.6305 carrying in
   // its panning frames too).
   double carry_still_max_rotation_deg = 0.1;
+  // ... except near the static tracks of the region that moved otherwise: a track labelled
+  // static at t whose t-1 end lay in the region and whose flow misses the region's fitted motion
+  // by more than the grouping tolerance (cluster_flow_tolerance_px + cluster_flow_tolerance_rel
+  // x that motion) shows that the region held background there at t-1. No pixel is carried
+  // within this radius (pixels, x the fitted scale) of where the motion takes that track's t-1
+  // end. A near car's region that took in the parked car it passes (grey on grey, which the
+  // colour cut keeps) otherwise carries the parked car along onto the buildings as the car
+  // leaves the image: on `oncoming` (seed 1) frames 56-57 held 16.3k false pixels away from
+  // any object, 5.0k with this. 7 px: half the LK window (15 px), the patch whose motion the
+  // track measured. Measured with `compare` over the 27 synthetic scenes (mean mask F; 0 =
+  // off: 0.8492): 6 / 7 / 9 / 12 / 16 px 0.8500 / 0.8503 / 0.8500 / 0.8503 / 0.8506
+  // (`oncoming` seed 1 0.841 -> 0.849-0.850; 16 px costs `curve` seed 3 0.700 -> 0.682). The
+  // Udacity and KITTI clips' outputs are unchanged, and DAVIS (which does not carry).
+  // >= 0; 0 = off.
+  double carry_veto_radius_px = 7.0;
 
   void Check() const;
 };

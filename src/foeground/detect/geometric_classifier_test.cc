@@ -1056,6 +1056,8 @@ TEST(GeometricClassifier, RejectsBadMaskOptions) {
       {"carry_max_scale",
        [](O* o) { o->carry_max_scale = std::numeric_limits<double>::infinity(); }},
       {"carry_still_max_rotation_deg", [](O* o) { o->carry_still_max_rotation_deg = -0.1; }},
+      {"carry_veto_radius_px", [](O* o) { o->carry_veto_radius_px = -1.0; }},
+      {"carry_veto_radius_px", [](O* o) { o->carry_veto_radius_px = std::nan(""); }},
       {"support_radius_px", [](O* o) { o->support_radius_px = 0.0; }},
       {"still_min_frames", [](O* o) { o->still_min_frames = -1; }},
       {"track_jump_sigmas", [](O* o) { o->track_jump_sigmas = -1.0; }},

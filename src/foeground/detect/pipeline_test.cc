@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include "foeground/synth/synth.h"
 
@@ -204,6 +205,51 @@ TEST(Pipeline, CarriedMasksFollowANearCarLeavingTheImage) {
   std::printf("[ carry    ] oncoming F %.4f, recall %.4f vs %.4f, %.4f at 1.4\n", with.F(),
               with.Recall(), without.F(), without.Recall());
   EXPECT_GT(with.F(), without.F() + 0.0025) << with.F() << " vs " << without.F();
+}
+
+// A carried region does not carry the background it held: where a static track of the region
+// moved otherwise, nothing is carried (carry_veto_radius_px). The last near car of `oncoming`
+// (960x540, seed 1, as `compare` renders it) passes a grey parked car, its region takes the
+// parked car in, and as the car leaves the image the carried region took the parked car along
+// onto the buildings. Measured here: false pixels farther than 10 px from any object in frames
+// 55-59 10.1k vs 21.5k without the veto, mask F 0.8646 vs 0.8568 (frames 10-59, outline bands
+// not scored); asserted with room: a third fewer such false pixels, F not lower.
+TEST(Pipeline, CarriedMasksLeaveBehindWhatTheirStaticTracksSayIsBackground) {
+  synth::SynthOptions so;
+  so.scenario = "oncoming";
+  const synth::SynthSequence seq(so);
+  PipelineOptions on;
+  PipelineOptions no_veto = on;
+  no_veto.geometric.carry_veto_radius_px = 0.0;
+  long far_false[2] = {0, 0};
+  double f_measure[2] = {0.0, 0.0};
+  for (int run = 0; run < 2; ++run) {
+    Pipeline pipeline(seq.camera(), 1.5, 20.0, {seq.camera().width, seq.camera().height},
+                      run == 0 ? on : no_veto);
+    Coverage c;
+    for (int f = 0; f < seq.size(); ++f) {
+      const synth::SynthFrame frame = seq.Render(f);
+      const FrameResult r = pipeline.Process(frame.image);
+      if (f < 10) continue;
+      const cv::Mat truth = frame.groundtruth == 255, pred = r.mask > 0;
+      const cv::Mat scored = frame.groundtruth != 170;
+      c.true_positive += cv::countNonZero(truth & pred & scored);
+      c.predicted += cv::countNonZero(pred & scored);
+      c.truth += cv::countNonZero(truth & scored);
+      if (f >= 55) {
+        cv::Mat near;
+        cv::dilate(truth, near, cv::Mat::ones(21, 21, CV_8UC1));
+        far_false[run] += cv::countNonZero(pred & ~near);
+      }
+    }
+    f_measure[run] = c.F();
+  }
+  std::printf(
+      "[ carry    ] oncoming 960x540: far false pixels in frames 55-59 %ld vs %ld, F %.4f "
+      "vs %.4f without the veto\n",
+      far_false[0], far_false[1], f_measure[0], f_measure[1]);
+  EXPECT_LT(far_false[0], far_false[1] * 2 / 3);
+  EXPECT_GE(f_measure[0], f_measure[1]);
 }
 
 // A vehicle standing still carries its masks too (carry_still_max_rotation_deg): the car that
