@@ -281,7 +281,8 @@ struct GeometricClassifier::Impl {
   int carry_frame = -2;
   std::vector<std::vector<size_t>> carry_members;
   std::vector<Eigen::Vector2d> carry_from, carry_to;
-  cv::Mat carried;  // CarryMasks: one region, moved, in its box
+  // CarryMasks' scratch, the mask's size (allocated once): one region, moved, in its box (an ROI).
+  cv::Mat carried_scratch;
   std::vector<double> carry_flow;
 
   Impl(const Camera& cam, std::optional<double> h, std::optional<double> f, cv::Size s,
@@ -1264,7 +1265,8 @@ struct GeometricClassifier::Impl {
                              static_cast<int>(std::ceil(s * (b.y + b.height) + t.y())) + 1)) &
           cv::Rect(0, 0, mask->cols, mask->rows);
       if (moved.empty()) continue;
-      carried.create(moved.size(), CV_8UC1);
+      carried_scratch.create(mask->size(), CV_8UC1);  // a no-op after the first region
+      cv::Mat carried = carried_scratch(moved);
       for (int y = moved.y; y < moved.y + moved.height; ++y) {
         unsigned char* row = carried.ptr<unsigned char>(y - moved.y);
         const int sy = cvRound((y - t.y()) / s);
