@@ -221,6 +221,10 @@ def test_options_mirror_cpp_defaults():
     assert g.carry_veto_radius_px == 7.0
     with pytest.raises(ValueError, match="carry_veto_radius_px"):
         foeground.GeometricOptions(carry_veto_radius_px=-1.0).check()
+    assert (g.cluster_bridge_factor, g.cluster_bridge_clear_px,
+            g.cluster_bridge_flat_fraction) == (1.5, 6.0, 0.5)
+    with pytest.raises(ValueError, match="cluster_bridge_flat_fraction"):
+        foeground.GeometricOptions(cluster_bridge_flat_fraction=2.0).check()
     # Keyword construction, nested dicts, and check().
     g = foeground.GeometricOptions(min_object_area_px=100, ego={"min_points": 20})
     assert (g.min_object_area_px, g.ego.min_points, g.ego.max_rotation_deg) == (100, 20, 15.0)

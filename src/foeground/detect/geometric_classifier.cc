@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iterator>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <unordered_map>
 
@@ -218,6 +219,15 @@ void GeometricClassifierOptions::Check() const {
   }
   if (!(cluster_max_radius_px >= 0.0)) fail("cluster_max_radius_px", "must be >= 0");
   if (!(cluster_radius_metric_m >= 0.0)) fail("cluster_radius_metric_m", "must be >= 0");
+  if (!(cluster_bridge_factor >= 1.0 && std::isfinite(cluster_bridge_factor))) {
+    fail("cluster_bridge_factor", "must be a finite value >= 1");
+  }
+  if (!(cluster_bridge_clear_px >= 0.0 && std::isfinite(cluster_bridge_clear_px))) {
+    fail("cluster_bridge_clear_px", "must be a finite value >= 0");
+  }
+  if (!(cluster_bridge_flat_fraction >= 0.0 && cluster_bridge_flat_fraction <= 1.0)) {
+    fail("cluster_bridge_flat_fraction", "must be in [0, 1]");
+  }
   if (!(cluster_flow_tolerance_px >= 0.0)) fail("cluster_flow_tolerance_px", "must be >= 0");
   if (!(cluster_flow_tolerance_rel >= 0.0)) fail("cluster_flow_tolerance_rel", "must be >= 0");
 }
@@ -284,6 +294,11 @@ struct GeometricClassifier::Impl {
   // CarryMasks' scratch, the mask's size (allocated once): one region, moved, in its box (an ROI).
   cv::Mat carried_scratch;
   std::vector<double> carry_flow;
+  // BridgeGroups' scratch.
+  std::vector<int> bridge_group, bridge_parent;
+  std::vector<Eigen::Vector2d> bridge_static, bridge_static_x;
+  std::vector<double> bridge_bottom, bridge_top;
+  std::vector<size_t> bridge_near, bridge_nearest;
 
   Impl(const Camera& cam, std::optional<double> h, std::optional<double> f, cv::Size s,
        const GeometricClassifierOptions& o)
@@ -1133,13 +1148,16 @@ struct GeometricClassifier::Impl {
     // translation is observable; the shapes are not collected otherwise.
     const bool collect_wide = options.dense && options.dense_support_px > 0 && !ego.stationary &&
                               !unobservable && options.dense_support_flow_fraction > 0.0;
-    FillTrackClusters(vectors, d, evidences, r.labels, !unobservable, collect_wide, p0,
-                      scored && !ego.stationary ? ego.foe : std::nullopt, &rep.track_groups);
     rep.timings.masks_ms = watch.LapMs();
+    // Dense first: the groups' bridges (cluster_bridge_factor) look at its texture map.
     const bool have_dense = options.dense && !gray.empty() && scored &&
                             Dense(prev_gray, gray, ego, background_H, flow_noise,
                                   plane ? &*plane : nullptr, step, sigma_foe);
     rep.timings.dense_ms = watch.LapMs();
+    FillTrackClusters(vectors, d, evidences, r.labels, !unobservable, collect_wide, p0,
+                      scored && !ego.stationary ? ego.foe : std::nullopt, have_dense,
+                      &rep.track_groups);
+    rep.timings.masks_ms += watch.LapMs();
     if (have_dense) {
       FuseDense(moving_points, grows);
       // A camera that truly stands still has reliable dense flow (the stop-and-go scene loses
@@ -1372,7 +1390,7 @@ struct GeometricClassifier::Impl {
                          const std::vector<Evidence>& evidences,
                          const std::vector<VectorLabel>& labels, bool scale_links,
                          bool collect_wide, const std::vector<Eigen::Vector2d>& ideal_p0,
-                         const std::optional<Eigen::Vector2d>& foe,
+                         const std::optional<Eigen::Vector2d>& foe, bool bridge,
                          std::vector<TrackGroup>* track_groups) {
     std::vector<size_t> movers;
     for (size_t i = 0; i < vectors.size(); ++i) {
@@ -1400,23 +1418,41 @@ struct GeometricClassifier::Impl {
     std::unordered_map<int, std::vector<size_t>> groups =
         GroupByFlow(ends, flows, radii, options.cluster_flow_tolerance_px,
                     options.cluster_flow_tolerance_rel, expand ? &expansion : nullptr);
+    // The tracker's attention follows the groups before any bridge: the same with and without
+    // dense masks.
+    std::vector<cv::Point> points, hull;
+    std::vector<double> fx, fy, dx, dy;
+    for (const auto& [root, members] : groups) {
+      if (static_cast<int>(members.size()) < options.mask_min_tracks) continue;
+      points.clear();
+      fx.clear();
+      fy.clear();
+      for (size_t k : members) {
+        points.emplace_back(cvRound(ends[k].x()), cvRound(ends[k].y()));
+        fx.push_back(flows[k].x());
+        fy.push_back(flows[k].y());
+      }
+      TrackGroup group;
+      group.box = cv::boundingRect(points);
+      group.num_tracks = static_cast<int>(members.size());
+      group.median_flow = {Median(fx), Median(fy)};
+      track_groups->push_back(group);
+    }
+    if (bridge && scale_links && options.cluster_bridge_factor > 1.0 && !groups.empty()) {
+      BridgeGroups(vectors, labels, movers, ends, flows, radii, expand ? &expansion : nullptr,
+                   &groups);
+    }
     for (auto& [root, members] : groups) {
       for (size_t& k : members) k = movers[k];  // -> vector indices
     }
-    std::vector<cv::Point> points, hull;
-    std::vector<double> fx, fy, dx, dy;
     for (const auto& [root, members] : groups) {
       const int size = static_cast<int>(members.size());
       if (size < options.mask_min_tracks) continue;
       points.clear();
-      fx.clear();
-      fy.clear();
       dx.clear();
       dy.clear();
       for (size_t i : members) {
         points.emplace_back(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
-        fx.push_back(vectors[i].p1.x() - vectors[i].p0.x());
-        fy.push_back(vectors[i].p1.y() - vectors[i].p0.y());
         dx.push_back(derotated[i].x());
         dy.push_back(derotated[i].y());
       }
@@ -1443,13 +1479,121 @@ struct GeometricClassifier::Impl {
       if (radius > 0) {
         for (const cv::Point& p : points) cv::circle(sparse, p, radius, 255, cv::FILLED);
       }
-      TrackGroup group;
-      group.box = cv::boundingRect(points);
-      group.num_tracks = size;
-      group.median_flow = {Median(fx), Median(fy)};
-      track_groups->push_back(group);
       if (hulled) cv::fillConvexPoly(sparse, hull, 255);
     }
+  }
+
+  // cluster_bridge_factor: merges the groups (root -> entries of ends, flows and radii,
+  // GroupByFlow's inputs; `movers` each entry's vector index) that two of their tracks
+  // bridge: farther apart than their link radius, up to the factor x it, their flows fitting as
+  // GroupByFlow's do, the line between them clear of static tracks (frame t), no static track in
+  // the box between their columns from the lower of the two groups' tops to the lower of their
+  // bottoms, and the line mostly without texture for the dense flow (frame t - 1; this frame's
+  // Dense() made `texture`). O(pairs within the bridge radius x static tracks in their columns).
+  void BridgeGroups(const std::vector<FlowVector>& vectors, const std::vector<VectorLabel>& labels,
+                    const std::vector<size_t>& movers, const std::vector<Eigen::Vector2d>& ends,
+                    const std::vector<Eigen::Vector2d>& flows, const std::vector<double>& radii,
+                    const Expansion* expansion,
+                    std::unordered_map<int, std::vector<size_t>>* groups) {
+    // Each entry's group, by index into the groups, and a union-find over the groups.
+    bridge_group.assign(ends.size(), 0);
+    bridge_parent.clear();
+    for (const auto& [root, members] : *groups) {
+      for (size_t k : members) bridge_group[k] = static_cast<int>(bridge_parent.size());
+      bridge_parent.push_back(static_cast<int>(bridge_parent.size()));
+    }
+    auto find = [&](int g) {
+      while (bridge_parent[g] != g) g = bridge_parent[g] = bridge_parent[bridge_parent[g]];
+      return g;
+    };
+    bridge_static.clear();
+    for (size_t i = 0; i < vectors.size(); ++i) {
+      if (labels[i] == VectorLabel::kStatic) bridge_static.push_back(vectors[i].p1);
+    }
+    // ... and by x, for the region between a bridge's groups.
+    bridge_static_x.assign(bridge_static.begin(), bridge_static.end());
+    std::sort(bridge_static_x.begin(), bridge_static_x.end(),
+              [](const Eigen::Vector2d& p, const Eigen::Vector2d& q) { return p.x() < q.x(); });
+    // Each group's highest and lowest track end (the smallest and the largest y).
+    bridge_bottom.assign(bridge_parent.size(), -std::numeric_limits<double>::infinity());
+    bridge_top.assign(bridge_parent.size(), std::numeric_limits<double>::infinity());
+    for (size_t k = 0; k < ends.size(); ++k) {
+      bridge_bottom[bridge_group[k]] = std::max(bridge_bottom[bridge_group[k]], ends[k].y());
+      bridge_top[bridge_group[k]] = std::min(bridge_top[bridge_group[k]], ends[k].y());
+    }
+    const double clear = options.cluster_bridge_clear_px;
+    const std::optional<NeighborGrid> static_grid =
+        clear > 0.0 && !bridge_static.empty()
+            ? std::optional<NeighborGrid>(std::in_place, bridge_static, clear)
+            : std::nullopt;
+    const double max_radius =
+        options.cluster_bridge_factor * *std::max_element(radii.begin(), radii.end());
+    const NeighborGrid grid(ends, max_radius);
+    const double sx = static_cast<double>(small_size.width) / size.width;
+    const double sy = static_cast<double>(small_size.height) / size.height;
+    const double spacing = std::max(1.0, clear);  // between the line's sample points, pixels
+    bool merged = false;
+    for (size_t a = 0; a < ends.size(); ++a) {
+      grid.Neighbors(a, &bridge_near);
+      for (size_t b : bridge_near) {
+        if (b <= a || find(bridge_group[a]) == find(bridge_group[b])) continue;
+        const Eigen::Vector2d ab = ends[b] - ends[a];
+        const double length = ab.norm();
+        if (length > options.cluster_bridge_factor * std::max(radii[a], radii[b])) continue;
+        const double tol_px = options.cluster_flow_tolerance_px;
+        const double tol_rel = options.cluster_flow_tolerance_rel;
+        if ((flows[a] - flows[b]).norm() >
+                tol_px + tol_rel * std::max(flows[a].norm(), flows[b].norm()) &&
+            !(expansion && Expands(*expansion, a, b, tol_px, tol_rel))) {
+          continue;
+        }
+        const int steps = std::max(1, static_cast<int>(std::ceil(length / spacing)));
+        bool blocked = false;
+        for (int k = 0; static_grid && k <= steps && !blocked; ++k) {
+          const Eigen::Vector2d q = ends[a] + ab * (static_cast<double>(k) / steps);
+          static_grid->Nearest(q, 1, &bridge_nearest);
+          blocked =
+              !bridge_nearest.empty() && (bridge_static[bridge_nearest[0]] - q).norm() <= clear;
+        }
+        if (blocked) continue;
+        // Nor anywhere between the two tracks' columns from the lower of the groups' tops to
+        // the lower of their bottoms: between two cars side by side the road and what lies
+        // beyond show there, between a car's two halves its body does. On the Udacity clip the
+        // two cars ahead, a smooth road between them, were one object in 3 of its 38 frames
+        // with the line's test alone, in 2 with the region below the line.
+        const double x_lo = std::min(ends[a].x(), ends[b].x());
+        const double x_hi = std::max(ends[a].x(), ends[b].x());
+        const double y_top = std::max(bridge_top[bridge_group[a]], bridge_top[bridge_group[b]]);
+        const double y_bottom =
+            std::max(bridge_bottom[bridge_group[a]], bridge_bottom[bridge_group[b]]);
+        auto it = std::lower_bound(bridge_static_x.begin(), bridge_static_x.end(), x_lo,
+                                   [](const Eigen::Vector2d& p, double x) { return p.x() < x; });
+        for (; it != bridge_static_x.end() && it->x() <= x_hi && !blocked; ++it) {
+          blocked = it->y() > y_top && it->y() < y_bottom;
+        }
+        if (blocked) continue;
+        // The texture at frame t - 1, where the dense flow's texture map is: the tracks' t - 1
+        // ends, the line's inner points.
+        const Eigen::Vector2d q0 = vectors[movers[a]].p0, q1 = vectors[movers[b]].p0;
+        int flat = 0;
+        for (int k = 1; k < steps; ++k) {
+          const Eigen::Vector2d q = q0 + (q1 - q0) * (static_cast<double>(k) / steps);
+          const int x = std::clamp(static_cast<int>(q.x() * sx), 0, small_size.width - 1);
+          const int y = std::clamp(static_cast<int>(q.y() * sy), 0, small_size.height - 1);
+          flat += texture.at<float>(y, x) < options.dense_min_texture;
+        }
+        if (steps > 1 && flat < options.cluster_bridge_flat_fraction * (steps - 1)) continue;
+        bridge_parent[find(bridge_group[a])] = find(bridge_group[b]);
+        merged = true;
+      }
+    }
+    if (!merged) return;
+    std::unordered_map<int, std::vector<size_t>> bridged;
+    for (auto& [root, members] : *groups) {
+      std::vector<size_t>& into = bridged[find(bridge_group[members[0]])];
+      into.insert(into.end(), members.begin(), members.end());
+    }
+    groups->swap(bridged);
   }
 
   // Turns the per-pixel candidates (moving_small) into object regions, at the dense resolution:

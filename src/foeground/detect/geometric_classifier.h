@@ -278,6 +278,30 @@ struct GeometricClassifierOptions {
   // 0.723 -> 0.713). 2.5 m gave 0.777, but the two cars side by side ahead on the Udacity clip
   // became one object in 28 of its 33 frames after the fifth (at 1.5 m in 2, frames 12-13).
   double cluster_radius_metric_m = 1.5;
+  // Bridges across a blank panel: two of a mask group's moving tracks farther apart than their
+  // link radius, up to cluster_bridge_factor x it, still link (flows fitting as above) when
+  // nothing between them says background: no static track within cluster_bridge_clear_px of
+  // the straight line between them (frame t), none in the box between their columns from the
+  // lower of the two groups' tops to the lower of their bottoms (between two cars side by side
+  // the road shows there), and at least cluster_bridge_flat_fraction of the line's points
+  // without texture for the dense flow (below dense_min_texture, frame t - 1). A car's
+  // tracks sit at its corners, lamps and outline; its bare tailgate or door carries none, and
+  // where it spans more than the link radius the car was two hulls with its middle in neither
+  // (`reverse` seed 3: the receding car's two halves 45 px apart, the scene's mask F 0.744).
+  // Textured ground between two movers (a pedestrian beside a cyclist) holds no track either
+  // when the tracker's cells are full elsewhere, and its texture is what tells it from a
+  // panel: without the texture condition `crossing` seed 1 lost 0.015. Masks only: the groups
+  // for the tracker's attention (GeometricReport::track_groups) and the labels are as without
+  // it, and it needs the dense stage's texture map (off without dense masks). Not in the
+  // unobservable-translation fallback (DAVIS 0.633 -> 0.606 with it: a hand-held camera's near
+  // background links). Measured with `compare` on the 27 synthetic scenes (seeds 1-3): mean
+  // mask F 0.8503 -> 0.8549, none down by more than 0.0014 (`reverse` seed 3 0.744 -> 0.801,
+  // `oncoming` seed 3 0.831 -> 0.865, `curve` seed 3 0.715 -> 0.729); the Udacity and KITTI
+  // outputs unchanged (docs/compare.md, "Session 26"). Factor >= 1 (1 = off), pixels >= 0,
+  // fraction in [0, 1].
+  double cluster_bridge_factor = 1.5;
+  double cluster_bridge_clear_px = 6.0;
+  double cluster_bridge_flat_fraction = 0.5;
   // Dense pixels count only within this distance of the track-based mask (discs and hulls),
   // full-resolution pixels (0 = anywhere).
   int dense_support_px = 12;

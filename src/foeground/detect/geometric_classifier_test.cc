@@ -253,6 +253,22 @@ Tally Count(const FrameResult& r, const std::vector<World::Kind>& kinds) {
   return t;
 }
 
+// The most vectors of `kind` whose frame-t end lies in one of the report's group boxes.
+int LargestGroup(const GeometricReport& rep, const FrameResult& r,
+                 const std::vector<World::Kind>& kinds, World::Kind kind) {
+  int largest = 0;
+  for (const TrackGroup& g : rep.track_groups) {
+    int in = 0;
+    for (size_t i = 0; i < kinds.size(); ++i) {
+      const cv::Point p(cvRound(r.vectors[i].p1.x()), cvRound(r.vectors[i].p1.y()));
+      in +=
+          kinds[i] == kind && (g.box + cv::Size(1, 1)).contains(p);  // boundingRect: far edges out
+    }
+    largest = std::max(largest, in);
+  }
+  return largest;
+}
+
 GeometricClassifierOptions SparseOnly() {
   GeometricClassifierOptions o;
   o.dense = false;  // no images in this test
@@ -697,16 +713,7 @@ TEST(GeometricClassifier, NearObjectsTracksLinkOverTheirSize) {
     const Tally tally = Count(r, kinds);
     ASSERT_EQ(tally.n[World::kOvertaking], 4);
     EXPECT_EQ(tally.moving[World::kOvertaking], 4) << "scaled " << scaled;
-    int largest = 0;  // the most overtaking-car tracks in one group's box
-    for (const TrackGroup& g : rep.track_groups) {
-      int in = 0;
-      for (size_t i = 0; i < kinds.size(); ++i) {
-        const cv::Point p(cvRound(r.vectors[i].p1.x()), cvRound(r.vectors[i].p1.y()));
-        in += kinds[i] == World::kOvertaking &&
-              (g.box + cv::Size(1, 1)).contains(p);  // boundingRect excludes the far edges
-      }
-      largest = std::max(largest, in);
-    }
+    const int largest = LargestGroup(rep, r, kinds, World::kOvertaking);
     std::printf("[ scaled %d ] overtaking car: %d of 4 tracks in one group\n", scaled, largest);
     EXPECT_EQ(largest, scaled ? 4 : 0);
   }
@@ -819,17 +826,73 @@ TEST(GeometricClassifier, ACarsFewTracksLinkOverItsWidthInMetres) {
     const Tally tally = Count(r, kinds);
     ASSERT_EQ(tally.n[World::kLead], 3);
     ASSERT_EQ(tally.moving[World::kLead], 3) << "span " << span;  // the ground bound finds them
-    int largest = 0;  // the most lead-car tracks in one group's box
-    for (const TrackGroup& g : rep.track_groups) {
-      int in = 0;
-      for (size_t i = 0; i < kinds.size(); ++i) {
-        const cv::Point p(cvRound(r.vectors[i].p1.x()), cvRound(r.vectors[i].p1.y()));
-        in += kinds[i] == World::kLead && (g.box + cv::Size(1, 1)).contains(p);
-      }
-      largest = std::max(largest, in);
-    }
+    const int largest = LargestGroup(rep, r, kinds, World::kLead);
     std::printf("[ span %.1f ] lead car: %d of 3 tracks in one group\n", span, largest);
     EXPECT_EQ(largest, span > 0.0 ? 3 : 0);
+  }
+}
+
+// A car keeping about our speed, 15 m ahead, seen by three tracks at each of its back corners
+// (0.75-0.9 m either side of its centre, 0.35 and 0.6 m above the road) and none on the blank
+// tailgate between: the two corners' nearest tracks are 1.5 m apart, 90 px in the image,
+// beyond their link radius (1.5 m at the road's depth at their pixels, 69 px), so the mask's
+// groups are the two corners. The bridge (cluster_bridge_factor 1.5: up to 103 px) joins them
+// when the line between them is clear of static tracks and without texture: the hull then
+// covers the tailgate. Not over texture (the same scene with textured frames), not past a
+// static track between the two (a post 14 m ahead, in front of the car). The tracker's
+// attention groups are the two corners in every case.
+TEST(GeometricClassifier, ACarsBlankTailgateIsBridgedNotTexturedGroundOrAStaticTrack) {
+  World base;
+  std::vector<World::Point> points;
+  for (const World::Point& p : base.points) {
+    if (p.kind != World::kLead) points.push_back(p);
+  }
+  for (const double side : {-1.0, 1.0}) {
+    points.push_back({{side * 0.9, base.height - 0.35, 15.0}, World::kLead});
+    points.push_back({{side * 0.75, base.height - 0.35, 15.0}, World::kLead});
+    points.push_back({{side * 0.9, base.height - 0.6, 15.0}, World::kLead});
+  }
+  cv::Mat flat(720, 1280, CV_8UC1, cv::Scalar(128)), textured(720, 1280, CV_8UC1);
+  cv::randu(textured, 0, 256);
+  enum Case { kFlat, kTextured, kPost, kOff };
+  for (const Case test : {kFlat, kTextured, kPost, kOff}) {
+    World w = base;
+    w.points = points;
+    // The post, 0.5 m high: behind the car until frame 8, in front of it (14.0 m ahead, 0.7 m
+    // before the tailgate, between its rows of tracks in the image) at frame 10; in the other
+    // cases far behind it, hidden.
+    w.points.push_back({{0.0, w.height - 0.5, test == kPost ? 19.55 : 40.0}, World::kFar});
+    GeometricClassifierOptions o;
+    o.refine_masks = false;  // the hulls themselves, not the colour cut of them
+    o.fill_holes = false;
+    if (test == kOff) o.cluster_bridge_factor = 1.0;
+    GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, o);
+    const cv::Mat& image = test == kTextured ? textured : flat;
+    std::mt19937 rng(27);
+    std::vector<World::Kind> kinds;
+    GeometricReport rep;
+    FrameResult r;
+    for (int t = 1; t <= 10; ++t) {
+      r = c.Classify(t, w.Vectors(t, &kinds, &rng), image, image, &rep);
+    }
+    const Tally tally = Count(r, kinds);
+    ASSERT_EQ(tally.n[World::kLead], 6);
+    ASSERT_EQ(tally.moving[World::kLead], 6) << "case " << test;  // the ground bound
+    ASSERT_EQ(tally.n[World::kFar], test == kPost ? 1 : 0);
+    ASSERT_EQ(tally.moving[World::kFar], 0);
+    // The tailgate's centre, between the two rows of tracks.
+    double y_low = 0.0, y_high = 1e9;
+    for (size_t i = 0; i < kinds.size(); ++i) {
+      if (kinds[i] != World::kLead) continue;
+      y_low = std::max(y_low, r.vectors[i].p1.y());
+      y_high = std::min(y_high, r.vectors[i].p1.y());
+    }
+    const cv::Point middle(640, cvRound(0.5 * (y_low + y_high)));
+    const bool covered = r.mask.at<unsigned char>(middle) > 0;
+    std::printf("[ case %d ] tailgate centre %s\n", test, covered ? "in the mask" : "not in it");
+    EXPECT_EQ(covered, test == kFlat) << "case " << test;
+    // Attention: the two corners, bridged or not.
+    EXPECT_EQ(LargestGroup(rep, r, kinds, World::kLead), 3) << "case " << test;
   }
 }
 
@@ -1058,6 +1121,13 @@ TEST(GeometricClassifier, RejectsBadMaskOptions) {
       {"carry_still_max_rotation_deg", [](O* o) { o->carry_still_max_rotation_deg = -0.1; }},
       {"carry_veto_radius_px", [](O* o) { o->carry_veto_radius_px = -1.0; }},
       {"carry_veto_radius_px", [](O* o) { o->carry_veto_radius_px = std::nan(""); }},
+      {"cluster_bridge_factor", [](O* o) { o->cluster_bridge_factor = 0.5; }},
+      {"cluster_bridge_factor",
+       [](O* o) { o->cluster_bridge_factor = std::numeric_limits<double>::infinity(); }},
+      {"cluster_bridge_clear_px", [](O* o) { o->cluster_bridge_clear_px = -1.0; }},
+      {"cluster_bridge_flat_fraction", [](O* o) { o->cluster_bridge_flat_fraction = 1.5; }},
+      {"cluster_bridge_flat_fraction",
+       [](O* o) { o->cluster_bridge_flat_fraction = std::nan(""); }},
       {"support_radius_px", [](O* o) { o->support_radius_px = 0.0; }},
       {"still_min_frames", [](O* o) { o->still_min_frames = -1; }},
       {"track_jump_sigmas", [](O* o) { o->track_jump_sigmas = -1.0; }},
