@@ -66,6 +66,16 @@ bool Expands(const Expansion& e, size_t a, size_t b, double tol_px, double tol_r
   return residual.norm() <= tol_px + tol_rel * std::max(fa, fb);
 }
 
+// Entries a and b of `flows` are one object's: their flows differ by at most
+// tol_px + tol_rel x the larger one, or (with `expansion`) one expansion explains the
+// difference (Expands). GroupByFlow's link test, and the bridges' (cluster_bridge_factor).
+bool FlowsFit(const std::vector<Eigen::Vector2d>& flows, size_t a, size_t b, double tol_px,
+              double tol_rel, const Expansion* expansion) {
+  const double tol = tol_px + tol_rel * std::max(flows[a].norm(), flows[b].norm());
+  return !((flows[a] - flows[b]).norm() > tol &&
+           !(expansion && Expands(*expansion, a, b, tol_px, tol_rel)));
+}
+
 // Angle of a rotation matrix, degrees.
 double RotationDeg(const Eigen::Matrix3d& R) {
   return Eigen::AngleAxisd(R).angle() * 180.0 / EIGEN_PI;
@@ -102,11 +112,7 @@ std::unordered_map<int, std::vector<size_t>> GroupByFlow(const std::vector<Eigen
       if (b <= a) continue;
       const double r = std::max(link_radius[a], link_radius[b]);
       if ((points[a] - points[b]).squaredNorm() > r * r) continue;
-      const double tol = tol_px + tol_rel * std::max(flows[a].norm(), flows[b].norm());
-      if ((flows[a] - flows[b]).norm() > tol &&
-          !(expansion && Expands(*expansion, a, b, tol_px, tol_rel))) {
-        continue;
-      }
+      if (!FlowsFit(flows, a, b, tol_px, tol_rel, expansion)) continue;
       parent[find(static_cast<int>(a))] = find(static_cast<int>(b));
     }
   }
@@ -1540,11 +1546,8 @@ struct GeometricClassifier::Impl {
         const Eigen::Vector2d ab = ends[b] - ends[a];
         const double length = ab.norm();
         if (length > options.cluster_bridge_factor * std::max(radii[a], radii[b])) continue;
-        const double tol_px = options.cluster_flow_tolerance_px;
-        const double tol_rel = options.cluster_flow_tolerance_rel;
-        if ((flows[a] - flows[b]).norm() >
-                tol_px + tol_rel * std::max(flows[a].norm(), flows[b].norm()) &&
-            !(expansion && Expands(*expansion, a, b, tol_px, tol_rel))) {
+        if (!FlowsFit(flows, a, b, options.cluster_flow_tolerance_px,
+                      options.cluster_flow_tolerance_rel, expansion)) {
           continue;
         }
         const int steps = std::max(1, static_cast<int>(std::ceil(length / spacing)));
