@@ -23,6 +23,7 @@ struct BenchArgs {
   bool sweep = false;
   bool no_pipeline = false;
   bool no_lookahead = false;
+  bool serial_detection = false;
   std::string resize;
   std::string json;
 };
@@ -57,6 +58,7 @@ void Bench(BenchArgs& args) {
   o.pipeline.geometric.refine_masks = !args.no_refine;
   o.pipeline_decode = !args.no_pipeline;
   o.lookahead = !args.no_lookahead;
+  o.pipeline.concurrent_detection = !args.serial_detection;
   if (!args.resize.empty()) {
     if (args.sweep) throw UsageError("--resize and --sweep exclude each other");
     o.resize = ParseSize(args.resize);
@@ -127,6 +129,10 @@ void RegisterBench(CLI::App& app) {
   cmd->add_flag("--no-lookahead", args->no_lookahead,
                 "Track each frame only when it is processed (default: the next frame's tracking "
                 "overlaps this frame's classification)");
+  cmd->add_flag(
+      "--serial-detection", args->serial_detection,
+      "Detect each frame's new features before classifying it (default: on a helper thread "
+      "while it is classified)");
   cmd->add_flag("--sweep", args->sweep,
                 "Time vs max features (250..4000) and vs resolution (640x360..1920x1080)");
   cmd->add_option("--json", args->json, "Also write the figures as JSON (docs/bench.md)");

@@ -232,6 +232,7 @@ BenchResult RunBench(const BenchOptions& options) {
   result.pipelined = options.pipeline_decode;
   // Pipeline::Process uses the next frame in geometric mode only.
   result.lookahead = options.lookahead && options.pipeline.mode == DetectionMode::kGeometric;
+  result.concurrent_detection = options.pipeline.concurrent_detection;
   // One decoded (and resized) frame with what reading it cost.
   struct Input {
     cv::Mat image;     // what the pipeline gets
@@ -383,7 +384,8 @@ std::string FormatBenchResult(const BenchResult& r) {
       << (r.passes == 1 ? " pass" : " passes") << ", " << r.classified_frames
       << " with flow), OpenCV threads " << r.opencv_threads
       << (r.pipelined ? ", decoding on its own thread" : ", not pipelined")
-      << (r.lookahead ? ", lookahead tracking" : "") << "\n";
+      << (r.lookahead ? ", lookahead tracking" : "")
+      << (r.concurrent_detection ? ", concurrent detection" : "") << "\n";
   out << Pad("stage", 16) << PadLeft("mean ms", 10) << PadLeft("p95 ms", 10) << "\n";
   for (const StageStats& s : r.stages) {
     out << Pad(s.name, 16) << PadLeft(Format("%.3f", s.mean_ms), 10)
@@ -457,6 +459,7 @@ nlohmann::json BenchResultToJson(const BenchResult& r) {
           {"opencv_threads", r.opencv_threads},
           {"pipelined", r.pipelined},
           {"lookahead", r.lookahead},
+          {"concurrent_detection", r.concurrent_detection},
           {"stages", stages},
           {"wall_s", r.wall_s},
           {"frames_per_s", r.frames_per_s},

@@ -68,6 +68,9 @@ struct BenchResult {
   int opencv_threads = 0;     // cv::getNumThreads() during the run
   bool pipelined = false;     // decoding on its own thread (BenchOptions.pipeline_decode)
   bool lookahead = false;     // BenchOptions.lookahead, in geometric mode
+  // New features detected on the helper thread during classification
+  // (PipelineOptions.concurrent_detection).
+  bool concurrent_detection = false;
   // Per stage, over the classified frames, in order: decode (on the decoding thread when
   // pipelined), wait (pipelined only: the processing waiting for a decoded frame), resize (only
   // with a resize), gray, tracking, detection, ego-motion, classification, dense,

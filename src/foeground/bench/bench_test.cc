@@ -75,9 +75,12 @@ TEST(PipelineTimings, DoNotChangeResults) {
       EXPECT_EQ(a.objects.size(), b.objects.size());
       EXPECT_EQ(t.classified, i > 0);
       EXPECT_GT(t.total_ms, 0.0);
-      const double stages = t.gray_ms + t.tracking_ms + t.detection_ms + t.ego_motion_ms +
-                            t.classification_ms + t.dense_ms + t.masks_ms;
+      // The detection runs on the helper thread while the vectors are classified
+      // (PipelineOptions.concurrent_detection): the other stages add up, it overlaps them.
+      const double stages = t.gray_ms + t.tracking_ms + t.ego_motion_ms + t.classification_ms +
+                            t.dense_ms + t.masks_ms;
       EXPECT_LE(stages, t.total_ms * 1.0001);
+      EXPECT_LE(t.detection_ms, t.total_ms * 1.0001);
       if (i > 0) {
         EXPECT_GT(t.tracking_ms, 0.0);
         EXPECT_GT(t.ego_motion_ms, 0.0);

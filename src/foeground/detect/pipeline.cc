@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cstring>
+#include <future>
+#include <memory>
 #include <stdexcept>
 #include <vector>
 
@@ -172,6 +174,8 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
       ToGray(frame, &gray_);
     }
   } else {
+    // A detection still on the helper only if the last call threw while classifying.
+    WaitForLookahead();
     ToGray(frame, &gray_);
   }
   const double gray_ms = watch.LapMs();
@@ -181,21 +185,50 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
   if (!next_priority_.empty()) tracker_.SetPriorityRegions(std::move(next_priority_));
   next_priority_.clear();
   if (!begun) tracker_.BeginTrack(gray_);
-  const std::vector<FlowVector>& vectors = tracker_.FinishTrack();
-  const FeatureTrackerTimings tracker = tracker_.last_timings();
-  // The helper reads the tracker's live tracks and pyramid and writes only its own buffers
-  // (BeginTrack); this thread does not touch the tracker again until it is done.
-  // `vectors` is the tracker's, which BeginTrack does not write.
-  // Geometric mode only: paper mode's classification (about 3 ms a frame: FOE 0.5, labels 0.4,
-  // masks 2) leaves too little to overlap, and the hand-over cost more than it saved (shipped clip,
-  // 1280x720, 2 cores, idle: 35.2 and 37.3 frames/s with the lookahead, 38.4 and 41.7 without).
-  if (geometric_ && !next.empty() && next.depth() == CV_8U && next.size() == size_) {
+  const std::vector<FlowVector>& vectors = tracker_.EndTrack();
+  FeatureTrackerTimings tracker = tracker_.last_timings();
+  // From here the helper reads and writes the tracker's live tracks and pyramid (Replenish,
+  // BeginTrack) and only its own buffers; this thread reads `vectors` (the tracker's, which
+  // neither writes) and does not touch the tracker again until the helper is done with
+  // Replenish (detection_done below) or, for the lookahead, until the next call.
+  // Lookahead in geometric mode only: paper mode's classification (about 3 ms a frame: FOE 0.5,
+  // labels 0.4, masks 2) leaves too little to overlap, and the hand-over cost more than it saved
+  // (shipped clip, 1280x720, 2 cores, idle: 35.2 and 37.3 frames/s with the lookahead, 38.4 and
+  // 41.7 without).
+  const bool lookahead =
+      geometric_ && !next.empty() && next.depth() == CV_8U && next.size() == size_;
+  std::future<void> detection_done;
+  bool detecting = false;  // a detection-only task is on the helper
+  if (lookahead) {
     have_ahead_ = true;
     ahead_frame_ = next;
-    helper_.Post([this, next] {
+    auto detected = std::make_shared<std::promise<void>>();
+    detection_done = detected->get_future();
+    const bool concurrent = options_.concurrent_detection;
+    if (!concurrent) {
+      tracker_.Replenish();
+      detected->set_value();
+    }
+    helper_.Post([this, next, detected, concurrent] {
+      if (concurrent) {
+        try {
+          tracker_.Replenish();
+        } catch (...) {
+          // Nothing to track from: the tracker lost this frame's detection. The calling
+          // thread rethrows it (and drops the lookahead).
+          detected->set_exception(std::current_exception());
+          return;
+        }
+        detected->set_value();
+      }
       ToGray(next, &ahead_gray_);
       tracker_.BeginTrack(ahead_gray_);
     });
+  } else if (geometric_ && options_.concurrent_detection) {
+    detecting = true;
+    helper_.Post([this] { tracker_.Replenish(); });
+  } else {
+    tracker_.Replenish();
   }
   FrameResult result;
   // The classifiers time themselves into their reports (filled either way, so asking costs
@@ -218,6 +251,20 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
     next_min_corner_ratio_ =
         result.stationary ? options_.tracker.min_corner_ratio : options_.moving_min_corner_ratio;
   }
+  // The detection's end (on the helper, usually done by now): its exception, and its time.
+  if (lookahead) {
+    try {
+      detection_done.get();
+    } catch (...) {
+      have_ahead_ = false;
+      ahead_frame_.release();
+      WaitForLookahead();
+      throw;
+    }
+  } else if (detecting) {
+    helper_.Wait();
+  }
+  tracker.detect_ms = tracker_.last_timings().detect_ms;
   if (timings) {
     timings->gray_ms = gray_ms;
     timings->tracking_ms = tracker.pyramid_ms + tracker.lk_ms;

@@ -44,6 +44,16 @@ struct PipelineOptions {
   // raised the mean mask F-measure from 0.487 to 0.527, 0.05 to 0.522 (and cost stop-and-go 0.1
   // when applied while stopped too).
   double moving_min_corner_ratio = 0.025;
+  // Geometric mode: the new features of a frame (FeatureTracker::Replenish) are detected on the
+  // pipeline's helper thread while the frame's vectors are classified, instead of before: they
+  // have no vector until the next frame, so the results are the same either way (tested). With
+  // the lookahead the helper then goes on to the next frame's tracking. false = detect on the
+  // calling thread before classifying (as until session 28). Measured in session 28 (2 cores,
+  // AMD EPYC; docs/bench.md): `compare` on lead-vehicle 14.8 -> 12.9 ms a frame, `bench` on the
+  // shipped clip 53.5 -> 55.5 frames/s with dense masks, unchanged without. Paper mode always
+  // detects before classifying: its classification is too short to hide the detection behind,
+  // and the hand-over made it slower (compare 11.9 -> 12.2 ms, bench 66.3 -> 60.5 frames/s).
+  bool concurrent_detection = true;
 
   void Check() const;
 };
@@ -66,13 +76,14 @@ class Pipeline {
   //
   // Lookahead: `next`, when given, is the frame the next call will process (e.g. the decoder's
   // next frame). Its tracking (pyramid and forward-backward LK, FeatureTracker::BeginTrack)
-  // then starts on a helper thread as soon as this frame's features are detected, and runs
-  // while this frame is classified, whose single-threaded parts (ego-motion, labels, masks)
-  // leave a core idle. The results are the same as without it: the next call checks that its
-  // frame is the one given (same pixels) and otherwise drops the work. `next` must stay
-  // unchanged until the next call (or Reset()) returns. A `next` that cannot be processed (empty,
-  // another size or depth) is ignored; the next call reports it. Paper mode ignores `next`: its
-  // classification is too short to overlap (measured in pipeline.cc).
+  // then starts on a helper thread as soon as this frame's features are detected (on the
+  // helper too, with concurrent_detection), and runs while this frame is classified, whose
+  // single-threaded parts (ego-motion, labels, masks) leave a core idle. The results are the same
+  // as without it: the next call checks that its frame is the one given (same pixels) and otherwise
+  // drops the work. `next` must stay unchanged until the next call (or Reset()) returns. A `next`
+  // that cannot be processed (empty, another size or depth) is ignored; the next call reports it.
+  // Paper mode ignores `next`: its classification is too short to overlap (measured in
+  // pipeline.cc).
   FrameResult Process(const cv::Mat& frame, PipelineTimings* timings, const cv::Mat& next);
   FrameResult Process(const cv::Mat& frame, PipelineTimings* timings = nullptr) {
     return Process(frame, timings, cv::Mat());
@@ -87,7 +98,8 @@ class Pipeline {
   // The last frame's moving-track groups as the tracker's priority regions
   // (PipelineOptions.attention).
   std::vector<PriorityRegion> AttentionRegions(const std::vector<TrackGroup>& groups) const;
-  // Waits for the lookahead's helper, if one runs; returns whether it finished without error.
+  // Waits for the helper's task (detection and/or lookahead), if one runs; returns whether it
+  // finished without error.
   bool WaitForLookahead();
 
   PipelineOptions options_;
@@ -106,8 +118,9 @@ class Pipeline {
   std::optional<double> next_min_corner_ratio_;
   int frame_index_ = 0;
   bool have_previous_ = false;
-  // Runs the lookahead (FeatureTracker::BeginTrack of the next frame). Declared last: destroyed
-  // first, so its wait for a running task happens while everything the task uses exists.
+  // Runs the concurrent detection (FeatureTracker::Replenish) and the lookahead
+  // (FeatureTracker::BeginTrack of the next frame). Declared last: destroyed first, so its wait
+  // for a running task happens while everything the task uses exists.
   WorkerThread helper_;
 };
 

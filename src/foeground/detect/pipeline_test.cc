@@ -295,9 +295,10 @@ std::string Difference(const FrameResult& a, const FrameResult& b) {
   return "";
 }
 
-// The lookahead (Process with the next frame) gives the results of frame-by-frame processing,
-// byte for byte, in both modes: also when the frame given as next is not the one that follows
-// (its work is dropped), when it cannot be processed (another size), and across a Reset().
+// The lookahead (Process with the next frame) and the concurrent detection, each alone and
+// together, give the results of frame-by-frame processing on one thread, byte for byte, in both
+// modes: also when the frame given as next is not the one that follows (its work is dropped),
+// when it cannot be processed (another size), and across a Reset().
 TEST(Pipeline, LookaheadGivesTheSameResults) {
   const synth::SynthSequence seq = SmallSequence("crossing", 24);
   std::vector<cv::Mat> frames;
@@ -307,13 +308,18 @@ TEST(Pipeline, LookaheadGivesTheSameResults) {
   for (DetectionMode mode : {DetectionMode::kGeometric, DetectionMode::kPaper}) {
     PipelineOptions options;
     options.mode = mode;
-    Pipeline plain(seq.camera(), 1.5, 20.0, size, options);
+    Pipeline concurrent(seq.camera(), 1.5, 20.0, size, options);
     Pipeline ahead(seq.camera(), 1.5, 20.0, size, options);
+    options.concurrent_detection = false;
+    Pipeline plain(seq.camera(), 1.5, 20.0, size, options);
+    Pipeline ahead_serial(seq.camera(), 1.5, 20.0, size, options);
     int moving = 0;
     for (int f = 0; f < seq.size(); ++f) {
       if (f == 15) {
         plain.Reset();
+        concurrent.Reset();
         ahead.Reset();  // with the lookahead of frame 15 under way
+        ahead_serial.Reset();
       }
       cv::Mat next;
       if (f + 1 < seq.size()) next = frames[f + 1];
@@ -322,7 +328,11 @@ TEST(Pipeline, LookaheadGivesTheSameResults) {
       if (f == 11) next = frames[f + 1].clone();  // the same pixels in another buffer
       const FrameResult a = plain.Process(frames[f]);
       const FrameResult b = ahead.Process(frames[f], nullptr, next);
+      const FrameResult c = concurrent.Process(frames[f]);
+      const FrameResult d = ahead_serial.Process(frames[f], nullptr, next);
       EXPECT_EQ(Difference(a, b), "") << DetectionModeName(mode) << " frame " << f;
+      EXPECT_EQ(Difference(a, c), "") << DetectionModeName(mode) << " frame " << f;
+      EXPECT_EQ(Difference(a, d), "") << DetectionModeName(mode) << " frame " << f;
       moving += a.Count(VectorLabel::kMoving);
     }
     EXPECT_GT(moving, 50) << DetectionModeName(mode);  // the comparison covers labels in use

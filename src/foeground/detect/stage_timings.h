@@ -23,14 +23,16 @@ struct PipelineTimings {
   double gray_ms = 0.0;
   // Image pyramid and forward-backward pyramidal LK.
   double tracking_ms = 0.0;
-  // Feature detection topping up the grid.
+  // Feature detection topping up the grid. With PipelineOptions.concurrent_detection (the
+  // default) it runs on the helper thread during the classifier's stages, which it overlaps.
   double detection_ms = 0.0;
   // The classifier's stages (zero on a frame without a previous one).
   double ego_motion_ms = 0.0;
   double classification_ms = 0.0;
   double dense_ms = 0.0;
   double masks_ms = 0.0;
-  // The whole Process call; the stages above leave out only bookkeeping (a few microseconds).
+  // The whole Process call; the stages above leave out only bookkeeping (a few microseconds)
+  // and, with the concurrent detection, add up to more.
   double total_ms = 0.0;
   // False on a frame without a previous one (first frame, after Reset()): nothing classified.
   bool classified = false;

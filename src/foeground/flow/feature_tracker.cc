@@ -134,6 +134,7 @@ FeatureTracker::FeatureTracker(const FeatureTrackerOptions& options, cv::Mat ign
 
 void FeatureTracker::Reset() {
   DiscardTrack();
+  replenish_image_ = cv::Mat();
   next_pyramid_.clear();
   pyramid_.clear();
   points_.clear();
@@ -153,6 +154,9 @@ const std::vector<FlowVector>& FeatureTracker::Track(const cv::Mat& gray) {
 }
 
 void FeatureTracker::BeginTrack(const cv::Mat& gray) {
+  if (!replenish_image_.empty()) {
+    throw std::logic_error("FeatureTracker::BeginTrack before Replenish of the ended frame");
+  }
   if (gray.empty() || gray.type() != CV_8UC1) {
     throw std::invalid_argument("FeatureTracker::Track needs a non-empty 8-bit grayscale frame");
   }
@@ -241,6 +245,12 @@ void FeatureTracker::ForwardBackward() {
 }
 
 const std::vector<FlowVector>& FeatureTracker::FinishTrack() {
+  EndTrack();
+  Replenish();
+  return vectors_;
+}
+
+const std::vector<FlowVector>& FeatureTracker::EndTrack() {
   if (!begun_) throw std::logic_error("FeatureTracker::FinishTrack without BeginTrack");
   timings_ = pending_timings_;
   Stopwatch watch;
@@ -300,11 +310,19 @@ const std::vector<FlowVector>& FeatureTracker::FinishTrack() {
     velocities_.resize(kept);
   }
   timings_.lk_ms += watch.LapMs();
-  const cv::Mat image = pending_image_;
+  replenish_image_ = pending_image_;
   DiscardTrack();
-  Detect(image);
-  timings_.detect_ms = watch.LapMs();
   return vectors_;
+}
+
+void FeatureTracker::Replenish() {
+  if (replenish_image_.empty()) return;
+  Stopwatch watch;
+  // Cleared first: a detection that throws leaves no frame pending, and Reset() recovers.
+  const cv::Mat image = std::move(replenish_image_);
+  replenish_image_ = cv::Mat();
+  Detect(image);
+  timings_.detect_ms = watch.ElapsedMs();
 }
 
 Eigen::Vector2d FeatureTracker::ToInputPixels(const cv::Point2f& p) const {

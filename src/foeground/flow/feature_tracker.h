@@ -168,6 +168,17 @@ class FeatureTracker {
   const std::vector<FlowVector>& FinishTrack();
   void DiscardTrack();
 
+  // FinishTrack() in two halves, EndTrack() then Replenish(), with the same result, so that a
+  // caller can detect the new features while it classifies the vectors (Pipeline runs
+  // Replenish on its helper thread). EndTrack applies the checks and returns the vectors;
+  // Replenish tops up the grid and the priority regions in the ended frame (the new features
+  // have no vector before the next frame, so nothing EndTrack returned depends on them).
+  // While Replenish runs, the vectors EndTrack returned may be read and nothing else of the
+  // tracker used. Replenish must follow EndTrack before the next BeginTrack/Track (they throw
+  // std::logic_error otherwise); without a pending EndTrack it does nothing.
+  const std::vector<FlowVector>& EndTrack();
+  void Replenish();
+
   // Regions (pixels of the frames) where the next Track() call detects features densely, e.g.
   // the boxes of the objects found in the last frame: a car's textureless body gets a handful
   // of grid features, too few to outline it or to out-vote a slipping track. Cleared by each
@@ -182,8 +193,8 @@ class FeatureTracker {
 
   void Reset();
   int num_live_tracks() const { return static_cast<int>(points_.size()); }
-  // Stage times of the last Track() / FinishTrack() call, BeginTrack's included (always
-  // measured: a few clock reads per frame).
+  // Stage times of the last Track() / FinishTrack() call (or EndTrack() and Replenish()),
+  // BeginTrack's included (always measured: a few clock reads per frame).
   const FeatureTrackerTimings& last_timings() const { return timings_; }
 
  private:
@@ -243,6 +254,8 @@ class FeatureTracker {
   bool pending_lk_ = false;
   cv::Mat pending_gray_, pending_image_;
   FeatureTrackerTimings pending_timings_;
+  // The ended frame's tracked image, until Replenish detects in it (empty: nothing pending).
+  cv::Mat replenish_image_;
   cv::Size input_size_;  // the frames' size (empty after Reset())
   cv::Size size_;        // the tracked image's size: input_size_ / the downscale factor
   double scale_x_ = 1.0, scale_y_ = 1.0;  // input pixels per tracked pixel

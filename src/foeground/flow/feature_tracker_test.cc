@@ -472,6 +472,27 @@ TEST(FeatureTracker, BeginFinishIsTrackAndDiscardLeavesNoTrace) {
   }
 }
 
+// FinishTrack in its two halves, EndTrack then Replenish, is FinishTrack; the next frame cannot
+// begin before the ended one is replenished.
+TEST(FeatureTracker, EndTrackThenReplenishIsFinishTrack) {
+  const cv::Mat a = Texture(640, 360, 9);
+  FeatureTrackerOptions o;
+  FeatureTracker whole(o), halves(o);
+  for (int k = 0; k < 5; ++k) {
+    const cv::Mat frame = Shift(a, -1.3 * k, 0.8 * k);
+    const std::vector<FlowVector> expected = whole.Track(frame);
+    halves.BeginTrack(frame);
+    const std::vector<FlowVector> got = halves.EndTrack();
+    EXPECT_TRUE(SameVectors(expected, got)) << "frame " << k;
+    EXPECT_THROW(halves.BeginTrack(frame), std::logic_error) << "frame " << k;
+    halves.Replenish();
+    halves.Replenish();  // nothing pending: does nothing
+    EXPECT_EQ(whole.num_live_tracks(), halves.num_live_tracks()) << "frame " << k;
+    EXPECT_GT(halves.num_live_tracks(), 200) << "frame " << k;
+    EXPECT_GT(halves.last_timings().detect_ms, 0.0) << "frame " << k;
+  }
+}
+
 // Reversing, the world contracts toward the focus of contraction: tracks converge on the cells
 // around it while the cells they leave are topped up. Without a cap on a cell's tracks their
 // number, and the cost of tracking them, grows frame after frame; with it (max_cell_factor) it
