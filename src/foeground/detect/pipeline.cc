@@ -43,16 +43,16 @@ void PipelineOptions::Check() const {
 
 namespace {
 
-// The LK window when the options leave it to the mode (lk_window_px = 0). Geometric mode: 15 px,
-// which on the synthetic scenarios (4 scenes x 3 seeds) gave smaller FOE and speed errors and a
-// higher mask and vector F-measure than OpenCV's 21 px, for ~40 % less LK time. Paper mode keeps
-// 21 px, with which its figures were measured: at 15 px its FOE and speed errors were smaller
-// but its (low) F-measures were not higher.
+// The LK window when the options leave it to the pipeline (lk_window_px = 0): 15 px in both
+// modes, not OpenCV's 21. Geometric mode: on the synthetic scenarios (4 scenes x 3 seeds) 15 px
+// gave smaller FOE and speed errors and a higher mask and vector F-measure, for ~40 % less LK
+// time. Paper mode kept 21 px until session 28; re-measured then (27 scenes, seeds 1-3): mean
+// mask F 0.0876 at 21 px, 0.0874 at 15 (per scene within +-0.011), median FOE error 0.52 ->
+// 0.36 px, median speed error 20.3 % -> 19.8 %, DAVIS F 0.150 -> 0.162, and 66.7 -> 78.3
+// frames/s on the shipped clip (docs/bench.md). The paper names no window size.
 FeatureTrackerOptions TrackerOptionsFor(const PipelineOptions& options) {
   FeatureTrackerOptions tracker = options.tracker;
-  if (tracker.lk_window_px == 0) {
-    tracker.lk_window_px = options.mode == DetectionMode::kGeometric ? 15 : kDefaultLkWindowPx;
-  }
+  if (tracker.lk_window_px == 0) tracker.lk_window_px = kPipelineLkWindowPx;
   return tracker;
 }
 

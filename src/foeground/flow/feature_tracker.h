@@ -12,6 +12,9 @@ namespace foeground {
 
 // OpenCV's default LK window, pixels: FeatureTrackerOptions.lk_window_px = 0 outside a Pipeline.
 inline constexpr int kDefaultLkWindowPx = 21;
+// The LK window inside a Pipeline (detect/pipeline.cc), both modes:
+// FeatureTrackerOptions.lk_window_px = 0 there.
+inline constexpr int kPipelineLkWindowPx = 15;
 
 struct FeatureTrackerOptions {
   // Target number of live tracks over the whole image. >= 1.
@@ -54,7 +57,7 @@ struct FeatureTrackerOptions {
   // FAST threshold (intensity levels) when detector = kFast.
   int fast_threshold = 20;
   // Pyramidal Lucas-Kanade: window side (pixels, odd >= 5; 0 = the caller's choice: inside a
-  // Pipeline the detection mode's, see detect/pipeline.h, else kDefaultLkWindowPx) and pyramid
+  // Pipeline kPipelineLkWindowPx, see detect/pipeline.cc, else kDefaultLkWindowPx) and pyramid
   // levels above the image (OpenCV's maxLevel, >= 0). 2, not OpenCV's 3: the LK starts from the
   // track's last displacement, so the coarsest level is rarely needed; on the nine synthetic
   // scenarios (960x540 and 1280x720) 2 gave smaller speed errors and equal or smaller FOE errors
