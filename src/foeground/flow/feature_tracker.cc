@@ -251,7 +251,7 @@ const std::vector<FlowVector>& FeatureTracker::FinishTrack() {
 }
 
 const std::vector<FlowVector>& FeatureTracker::EndTrack() {
-  if (!begun_) throw std::logic_error("FeatureTracker::FinishTrack without BeginTrack");
+  if (!begun_) throw std::logic_error("FeatureTracker::FinishTrack (EndTrack) without BeginTrack");
   timings_ = pending_timings_;
   Stopwatch watch;
   if (pending_restart_) {
