@@ -174,7 +174,8 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
       ToGray(frame, &gray_);
     }
   } else {
-    // A detection still on the helper only if the last call threw while classifying.
+    // The last call's detection-only task (done, or finishing after its signal; still running
+    // only if that call threw while classifying).
     WaitForLookahead();
     ToGray(frame, &gray_);
   }
@@ -186,7 +187,6 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
   next_priority_.clear();
   if (!begun) tracker_.BeginTrack(gray_);
   const std::vector<FlowVector>& vectors = tracker_.EndTrack();
-  FeatureTrackerTimings tracker = tracker_.last_timings();
   // From here the helper reads and writes the tracker's live tracks and pyramid (Replenish,
   // BeginTrack) and only its own buffers; this thread reads `vectors` (the tracker's, which
   // neither writes) and does not touch the tracker again until the helper is done with
@@ -197,20 +197,23 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
   // 41.7 without).
   const bool lookahead =
       geometric_ && !next.empty() && next.depth() == CV_8U && next.size() == size_;
+  const bool concurrent = geometric_ && options_.concurrent_detection;
+  if (!concurrent) tracker_.Replenish();
+  // One helper task: the detection (when concurrent), then the lookahead's tracking (when
+  // given a next frame). The promise tells when the detection is done, before the task is.
+  std::shared_ptr<std::promise<void>> detected;
   std::future<void> detection_done;
-  bool detecting = false;  // a detection-only task is on the helper
+  if (concurrent) {
+    detected = std::make_shared<std::promise<void>>();
+    detection_done = detected->get_future();
+  }
   if (lookahead) {
     have_ahead_ = true;
     ahead_frame_ = next;
-    auto detected = std::make_shared<std::promise<void>>();
-    detection_done = detected->get_future();
-    const bool concurrent = options_.concurrent_detection;
-    if (!concurrent) {
-      tracker_.Replenish();
-      detected->set_value();
-    }
-    helper_.Post([this, next, detected, concurrent] {
-      if (concurrent) {
+  }
+  if (concurrent || lookahead) {
+    helper_.Post([this, next, detected, lookahead] {
+      if (detected) {
         try {
           tracker_.Replenish();
         } catch (...) {
@@ -221,14 +224,11 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
         }
         detected->set_value();
       }
-      ToGray(next, &ahead_gray_);
-      tracker_.BeginTrack(ahead_gray_);
+      if (lookahead) {
+        ToGray(next, &ahead_gray_);
+        tracker_.BeginTrack(ahead_gray_);
+      }
     });
-  } else if (geometric_ && options_.concurrent_detection) {
-    detecting = true;
-    helper_.Post([this] { tracker_.Replenish(); });
-  } else {
-    tracker_.Replenish();
   }
   FrameResult result;
   // The classifiers time themselves into their reports (filled either way, so asking costs
@@ -252,7 +252,7 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
         result.stationary ? options_.tracker.min_corner_ratio : options_.moving_min_corner_ratio;
   }
   // The detection's end (on the helper, usually done by now): its exception, and its time.
-  if (lookahead) {
+  if (concurrent) {
     try {
       detection_done.get();
     } catch (...) {
@@ -261,10 +261,9 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
       WaitForLookahead();
       throw;
     }
-  } else if (detecting) {
-    helper_.Wait();
   }
-  tracker.detect_ms = tracker_.last_timings().detect_ms;
+  // The stage times of EndTrack and Replenish (the lookahead's BeginTrack writes its own).
+  const FeatureTrackerTimings tracker = tracker_.last_timings();
   if (timings) {
     timings->gray_ms = gray_ms;
     timings->tracking_ms = tracker.pyramid_ms + tracker.lk_ms;
