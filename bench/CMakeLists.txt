@@ -6,6 +6,7 @@
 #   dense_masks_bench.cc    the geometric mode's dense masks (DIS) at three resolutions
 #   rotation_estimator_bench.cc  pure-rotation RANSAC (stationary test) vs n
 #   feature_tracker_bench.cc     one Track() call (pyramid, LK, detection) on the shipped clip
+#   min_eigen_bench.cc           the corner response per detection cell, ours vs OpenCV
 find_package(benchmark REQUIRED)
 file(GLOB FOEGROUND_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc)
 add_executable(foeground_bench ${FOEGROUND_BENCH_SOURCES})

@@ -18,6 +18,7 @@
 #include "foeground/estimators/homography_estimator.h"
 #include "foeground/estimators/scale_translation.h"
 #include "foeground/estimators/statistics.h"
+#include "foeground/flow/min_eigen.h"
 
 namespace foeground {
 namespace {
@@ -264,6 +265,7 @@ struct GeometricClassifier::Impl {
   cv::Ptr<cv::DISOpticalFlow> dis;
   cv::Size small_size;
   cv::Mat prev_small, cur_small, flow, texture, zmap, moving_small, grown;
+  MinEigenScratch texture_scratch;  // texture's buffers (texture is a header on them)
   // Per dense-grid pixel: its ideal (undistorted) full-resolution coordinate and the 2x2
   // Jacobian of the undistortion there (distorted flow -> ideal flow), row-major [a b c d].
   std::vector<Eigen::Vector2d> grid_ideal;
@@ -1695,7 +1697,7 @@ struct GeometricClassifier::Impl {
     // scenes 0.7876 -> 0.7803, bumpy seed 3 -0.037, overtake -0.012 to -0.022. The support
     // rule and the colour cut, both at frame t, redraw the outline.
     dis->calc(prev_small, cur_small, flow);
-    cv::cornerMinEigenVal(prev_small, texture, 5, 3);
+    texture = CornerMinEigenVal(prev_small, cv::Rect(cv::Point(), small_size), 5, &texture_scratch);
     zmap.create(small_size, CV_32F);
     const double sx = static_cast<double>(size.width) / small_size.width;
     const double sy = static_cast<double>(size.height) / small_size.height;

@@ -1,3 +1,8 @@
-target_sources(foeground PRIVATE feature_tracker.cc outline_tracks.cc)
+target_sources(foeground PRIVATE feature_tracker.cc min_eigen.cc outline_tracks.cc)
+# min_eigen.cc reproduces OpenCV's rounding: no multiply-add may be fused but the explicit ones.
+# (-fno-math-errno lets its square roots vectorise: it reads no errno and takes no negative root.)
+set_source_files_properties(min_eigen.cc TARGET_DIRECTORY foeground PROPERTIES
+  COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-ffp-contract=off;-fno-math-errno>")
 foeground_test(flow_feature_tracker_test feature_tracker_test.cc)
+foeground_test(flow_min_eigen_test min_eigen_test.cc)
 foeground_test(flow_outline_tracks_test outline_tracks_test.cc)

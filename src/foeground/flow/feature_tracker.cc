@@ -524,9 +524,9 @@ void FeatureTracker::DetectCell(const cv::Mat& gray, const cv::Rect& cell, int w
     // (what goodFeaturesToTrack computed inside) and for the absolute floor (a second
     // cornerMinEigenVal before). Per cell, not once per frame: at a cell edge the box filter
     // reflects the gradient products at the cell, so a whole-frame image differs within
-    // block_size / 2 of the edges and would pick other corners there.
-    cv::cornerMinEigenVal(gray(cell), scratch->eig, options_.block_size, 3);
-    const cv::Mat& eig = scratch->eig;
+    // block_size / 2 of the edges and would pick other corners there. OpenCV's values, bit for
+    // bit, without cv::cornerMinEigenVal's temporaries (3.6k allocations a frame).
+    const cv::Mat eig = CornerMinEigenVal(gray, cell, options_.block_size, &scratch->min_eigen);
     SelectGoodFeatures(eig, mask, want, options_.quality_level, min_distance, &scratch->select,
                        corners);
     if (options_.min_eigenvalue > 0.0) {

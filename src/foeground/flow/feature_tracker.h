@@ -7,6 +7,7 @@
 #include <opencv2/core.hpp>
 
 #include "foeground/core/types.h"
+#include "foeground/flow/min_eigen.h"
 
 namespace foeground {
 
@@ -203,7 +204,7 @@ class FeatureTracker {
  private:
   // Scratch of one detection worker.
   struct DetectScratch {
-    cv::Mat eig;  // the cell's minimum-eigenvalue image
+    MinEigenScratch min_eigen;  // the cell's minimum-eigenvalue image and its buffers
     GoodFeaturesScratch select;
     std::vector<cv::KeyPoint> keypoints;
   };
