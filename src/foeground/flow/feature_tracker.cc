@@ -622,23 +622,26 @@ void SelectGoodFeatures(const cv::Mat& eig, const cv::Mat& mask, int max_corners
     // non-negative threshold that is "no raw neighbour is larger" (a neighbour at or below the
     // threshold counts as 0 <= v). Evaluated without branches so that the compiler vectorises
     // the row, then the (few) flagged pixels are collected.
-    flags_row->resize(eig.cols);
+    // The sizes in locals: the flags are bytes, which may alias anything, eig.cols included, and
+    // the loop's bound re-read through the Mat would keep it from vectorising.
+    const int rows = eig.rows, cols = eig.cols;
+    flags_row->resize(cols);
     unsigned char* flag = flags_row->data();
-    ones_row->assign(eig.cols, 1);
-    for (int y = 1; y < eig.rows - 1; ++y) {
+    ones_row->assign(cols, 1);
+    for (int y = 1; y < rows - 1; ++y) {
       const float* above = eig.ptr<float>(y - 1);
       const float* row = eig.ptr<float>(y);
       const float* below = eig.ptr<float>(y + 1);
       const unsigned char* m = mask.empty() ? ones_row->data() : mask.ptr<unsigned char>(y);
-      for (int x = 1; x < eig.cols - 1; ++x) {
+      for (int x = 1; x < cols - 1; ++x) {
         const float v = row[x];
         flag[x] = static_cast<unsigned char>(
             (v > threshold) & (m[x] != 0) & (above[x - 1] <= v) & (above[x] <= v) &
             (above[x + 1] <= v) & (row[x - 1] <= v) & (row[x + 1] <= v) & (below[x - 1] <= v) &
             (below[x] <= v) & (below[x + 1] <= v));
       }
-      for (int x = 1; x < eig.cols - 1; ++x) {
-        if (flag[x]) candidates->push_back({row[x], y * eig.cols + x});
+      for (int x = 1; x < cols - 1; ++x) {
+        if (flag[x]) candidates->push_back({row[x], y * cols + x});
       }
     }
   } else {

@@ -91,7 +91,7 @@ FOEGROUND_INLINE void ColumnSums(const std::vector<double>& sums, int w, int h, 
   }
 }
 
-FOEGROUND_FMA_CLONES
+FOEGROUND_INLINE
 void SobelProducts(const cv::Mat& gray, const cv::Rect& roi, int block_size, MinEigenScratch* s) {
   const int w = roi.width, h = roi.height;
   const int ww = w + 2, wh = h + 2;
