@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iterator>
 #include <limits>
+#include <memory_resource>
 #include <optional>
 #include <stdexcept>
 #include <unordered_map>
@@ -82,6 +83,9 @@ double RotationDeg(const Eigen::Matrix3d& R) {
   return Eigen::AngleAxisd(R).angle() * 180.0 / EIGEN_PI;
 }
 
+// Groups of tracks: root -> member indices.
+using TrackGroups = std::pmr::unordered_map<int, std::pmr::vector<size_t>>;
+
 // Single linkage over points closer than a link radius whose flows differ by less than
 // tol_px + tol_rel x the larger flow: one rigid object moves coherently, two neighbouring ones
 // rarely alike. The link radius of a pair is the larger of its two points' `link_radius`
@@ -90,15 +94,17 @@ double RotationDeg(const Eigen::Matrix3d& R) {
 // pairs), visited in the order the all-pairs loop would (a ascending, then b > a ascending):
 // the same unions, the same roots. With `expansion`, a pair whose flows differ by more than
 // that may still link, when one expansion explains the difference (Expands).
-std::unordered_map<int, std::vector<size_t>> GroupByFlow(const std::vector<Eigen::Vector2d>& points,
-                                                         const std::vector<Eigen::Vector2d>& flows,
-                                                         const std::vector<double>& link_radius,
-                                                         double tol_px, double tol_rel,
-                                                         const Expansion* expansion = nullptr) {
+// The groups and their members come from `memory` (the classifier's per-frame pool): the same
+// containers as with the default allocator, so the same iteration order, which the attention
+// regions follow, without a heap allocation per group.
+TrackGroups GroupByFlow(const std::vector<Eigen::Vector2d>& points,
+                        const std::vector<Eigen::Vector2d>& flows,
+                        const std::vector<double>& link_radius, double tol_px, double tol_rel,
+                        std::pmr::memory_resource* memory, const Expansion* expansion = nullptr) {
   const size_t m = points.size();
-  std::unordered_map<int, std::vector<size_t>> groups;
+  TrackGroups groups(memory);
   if (m == 0) return groups;
-  std::vector<int> parent(m);
+  std::pmr::vector<int> parent(m, memory);
   for (size_t a = 0; a < m; ++a) parent[a] = static_cast<int>(a);
   auto find = [&](int a) {
     while (parent[a] != a) a = parent[a] = parent[parent[a]];
@@ -106,7 +112,7 @@ std::unordered_map<int, std::vector<size_t>> GroupByFlow(const std::vector<Eigen
   };
   const double max_radius = *std::max_element(link_radius.begin(), link_radius.end());
   const NeighborGrid grid(points, max_radius);
-  std::vector<size_t> near;
+  std::vector<size_t> near;  // NeighborGrid's type
   for (size_t a = 0; a < m; ++a) {
     grid.Neighbors(a, &near);
     for (size_t b : near) {
@@ -438,14 +444,20 @@ struct GeometricClassifier::Impl {
     double v_join = 0.0;
     int last_join_frame = -1;
   };
-  std::unordered_map<std::int64_t, Accumulator> accumulators;
+  // The per-track maps' nodes come from this pool: ~100 tracks are born and forgotten a frame,
+  // and a node per birth in each map was a heap allocation (the same containers, so the same
+  // behaviour, only the memory recycled).
+  std::pmr::unsynchronized_pool_resource track_pool;
+  // The track groups' maps (GroupByFlow), rebuilt several times a frame.
+  std::pmr::unsynchronized_pool_resource frame_pool;
+  std::pmr::unordered_map<std::int64_t, Accumulator> accumulators{&track_pool};
 
   // Where each track started and when it was last seen (still_min_frames).
   struct Origin {
     Eigen::Vector2d p;
     int first_frame = 0, last_frame = 0;
   };
-  std::unordered_map<std::int64_t, Origin> origins;
+  std::pmr::unordered_map<std::int64_t, Origin> origins{&track_pool};
 
   // Per vector: whether its track has stayed within still_max_displacement_px of its start
   // for still_min_frames frames or more. A gap (a track missing for a frame) starts it afresh.
@@ -614,6 +626,13 @@ struct GeometricClassifier::Impl {
   // the road there, a car ahead at our speed and the lower body of a nearer parked car included.
   static bool RoadFlowAboveNoise(const Evidence& ev) { return ev.road > 2.0 * ev.s_par; }
 
+  // A road track as ObjectDepthTest uses it.
+  struct RoadPoint {
+    double y, x, rate;  // rate = bound's radial flow (see ObjectDepthTest) / distance from the FOE
+    double below;       // pixels below the horizon
+  };
+  std::vector<std::vector<RoadPoint>> road_points_by_bin;  // ObjectDepthTest's, per column band
+
   // Object depth. Whatever is seen above a visible road point, in the same image column, stands
   // behind it: the road point occludes nothing of it, so the object's foot is farther along the
   // road. A static point there can flow no faster than the road does at that road point (the
@@ -628,11 +647,10 @@ struct GeometricClassifier::Impl {
                        const std::vector<VectorLabel>& labels, std::vector<Evidence>* evidences) {
     const double band = options.object_depth_band_px;
     const int bins = std::max(1, static_cast<int>(std::ceil(size.width / band)));
-    struct RoadPoint {
-      double y, x, rate;  // rate = bound's radial flow (see below) / distance from the FOE
-      double below;       // pixels below the horizon
-    };
-    std::vector<std::vector<RoadPoint>> by_bin(bins);
+    // The road points per column band, in buffers kept across frames.
+    std::vector<std::vector<RoadPoint>>& by_bin = road_points_by_bin;
+    if (static_cast<int>(by_bin.size()) < bins) by_bin.resize(bins);
+    for (int b = 0; b < bins; ++b) by_bin[b].clear();
     auto bin_of = [&](double x) { return std::clamp(static_cast<int>(x / band), 0, bins - 1); };
     for (size_t j = 0; j < p0.size(); ++j) {
       const Evidence& ev = (*evidences)[j];
@@ -657,8 +675,8 @@ struct GeometricClassifier::Impl {
       by_bin[bin_of(p0[j].x())].push_back(
           {p0[j].y(), p0[j].x(), rate, plane.BelowHorizonPx(camera, p0[j])});
     }
-    for (auto& b : by_bin) {
-      std::sort(b.begin(), b.end(),
+    for (int b = 0; b < bins; ++b) {
+      std::sort(by_bin[b].begin(), by_bin[b].end(),
                 [](const RoadPoint& a, const RoadPoint& c) { return a.y < c.y; });
     }
     for (size_t i = 0; i < p0.size(); ++i) {
@@ -698,6 +716,14 @@ struct GeometricClassifier::Impl {
     }
   }
 
+  // JoinObjects' buffers.
+  struct JoinScratch {
+    std::vector<size_t> movers, queue, near;
+    std::vector<Eigen::Vector2d> mp, mf;
+    std::vector<double> mr, ps, bs;
+    std::vector<int> tested;
+  } join_scratch;
+
   // Object extent. The tests above decide a point by its own flow; where that flow is what a
   // static point could have, they cannot call it moving. The top of a car ahead that keeps our
   // speed is such a point: above the horizon nothing bounds a static point's depth, and its flow
@@ -717,26 +743,36 @@ struct GeometricClassifier::Impl {
                    const GroundPlane& plane, double height_m, int frame,
                    std::vector<VectorLabel>* labels, std::vector<double>* p_moving) {
     const size_t n = p0.size();
-    std::vector<size_t> movers;
+    // Buffers kept across frames (every element is written before it is read).
+    JoinScratch& js = join_scratch;
+    std::vector<size_t>& movers = js.movers;
+    movers.clear();
     for (size_t i = 0; i < n; ++i) {
       if ((*labels)[i] == VectorLabel::kMoving) movers.push_back(i);
     }
     if (static_cast<int>(movers.size()) < options.mask_min_tracks) return;
-    std::vector<Eigen::Vector2d> mp(movers.size()), mf(movers.size());
-    std::vector<double> mr(movers.size());
+    std::vector<Eigen::Vector2d>& mp = js.mp;
+    std::vector<Eigen::Vector2d>& mf = js.mf;
+    std::vector<double>& mr = js.mr;
+    mp.resize(movers.size());
+    mf.resize(movers.size());
+    mr.resize(movers.size());
     for (size_t a = 0; a < movers.size(); ++a) {
       mp[a] = p0[movers[a]];
       mf[a] = d[movers[a]];
       mr[a] = LinkRadius(evidences[movers[a]]);
     }
-    const std::unordered_map<int, std::vector<size_t>> groups = GroupByFlow(
-        mp, mf, mr, options.cluster_flow_tolerance_px, options.cluster_flow_tolerance_rel);
+    const TrackGroups groups = GroupByFlow(mp, mf, mr, options.cluster_flow_tolerance_px,
+                                           options.cluster_flow_tolerance_rel, &frame_pool);
     const NeighborGrid grid(p0, options.cluster_radius_px);
-    std::vector<size_t> queue, near;
-    std::vector<double> ps, bs;
+    std::vector<size_t>& queue = js.queue;
+    std::vector<size_t>& near = js.near;
+    std::vector<double>& ps = js.ps;
+    std::vector<double>& bs = js.bs;
     const double k = kAccumulatorDecay, k2 = k * k;
     const double gate2 = options.join_gate * options.join_gate;
-    std::vector<int> tested(n, -1);
+    std::vector<int>& tested = js.tested;
+    tested.assign(n, -1);
     const double margin = options.mask_radius_px;
     int group_index = -1;
     for (const auto& [root, group] : groups) {
@@ -784,7 +820,7 @@ struct GeometricClassifier::Impl {
       // model error rather than the members' own noise (it applies to a joining track too).
       const double s2_fit = m > 2 ? res2 / (2.0 * m - 3.0) : 0.0;
       const double misfit2 = std::max(0.0, s2_fit - noise2 / m);
-      const double p_group = Median(ps);
+      const double p_group = MedianInPlace(&ps);
       // Highest a joining track may be: join_max_height_m above the road at the foot's depth
       // (flat road: height = h (b_foot - b) / b_foot).
       const double b_min = b_foot * (1.0 - options.join_max_height_m / height_m);
@@ -1381,6 +1417,15 @@ struct GeometricClassifier::Impl {
     return hulled ? scaled : std::max(options.mask_radius_px, scaled);
   }
 
+  // FillTrackClusters' buffers.
+  struct ClusterScratch {
+    std::vector<size_t> movers;
+    std::vector<Eigen::Vector2d> ends, flows;
+    std::vector<double> radii, fx, fy, dx, dy;
+    std::vector<cv::Point> points, hull;
+    Expansion expansion;
+  } cluster_scratch;
+
   // Sparse tracks sit on an object's corners and edges, not on its (often textureless) body:
   // discs around them cover a fraction of it. Moving tracks are grouped into objects (single
   // linkage: closer than cluster_radius_px and with similar flow, since one rigid object moves
@@ -1400,18 +1445,29 @@ struct GeometricClassifier::Impl {
                          bool collect_wide, const std::vector<Eigen::Vector2d>& ideal_p0,
                          const std::optional<Eigen::Vector2d>& foe, bool bridge,
                          std::vector<TrackGroup>* track_groups) {
-    std::vector<size_t> movers;
+    // Buffers kept across frames (every element is written before it is read).
+    ClusterScratch& cs = cluster_scratch;
+    std::vector<size_t>& movers = cs.movers;
+    movers.clear();
     for (size_t i = 0; i < vectors.size(); ++i) {
       if (labels[i] == VectorLabel::kMoving) movers.push_back(i);
     }
-    std::vector<Eigen::Vector2d> ends(movers.size()), flows(movers.size());
-    std::vector<double> radii(movers.size());
+    std::vector<Eigen::Vector2d>& ends = cs.ends;
+    std::vector<Eigen::Vector2d>& flows = cs.flows;
+    std::vector<double>& radii = cs.radii;
+    ends.resize(movers.size());
+    flows.resize(movers.size());
+    radii.resize(movers.size());
     for (size_t a = 0; a < movers.size(); ++a) {
       ends[a] = vectors[movers[a]].p1;
       flows[a] = vectors[movers[a]].p1 - vectors[movers[a]].p0;
       radii[a] = scale_links ? LinkRadius(evidences[movers[a]]) : options.cluster_radius_px;
     }
-    Expansion expansion;
+    Expansion& expansion = cs.expansion;
+    expansion.positions.clear();
+    expansion.flows.clear();
+    expansion.tau.clear();
+    expansion.min_flow_px = 0.0;
     const bool expand = options.cluster_expansion && foe && scale_links;
     if (expand) {
       expansion.min_flow_px = options.cluster_expansion_min_flow_px;
@@ -1423,13 +1479,17 @@ struct GeometricClassifier::Impl {
                                                       : 0.0);
       }
     }
-    std::unordered_map<int, std::vector<size_t>> groups =
+    TrackGroups groups =
         GroupByFlow(ends, flows, radii, options.cluster_flow_tolerance_px,
-                    options.cluster_flow_tolerance_rel, expand ? &expansion : nullptr);
+                    options.cluster_flow_tolerance_rel, &frame_pool, expand ? &expansion : nullptr);
     // The tracker's attention follows the groups before any bridge: the same with and without
     // dense masks.
-    std::vector<cv::Point> points, hull;
-    std::vector<double> fx, fy, dx, dy;
+    std::vector<cv::Point>& points = cs.points;
+    std::vector<cv::Point>& hull = cs.hull;
+    std::vector<double>& fx = cs.fx;
+    std::vector<double>& fy = cs.fy;
+    std::vector<double>& dx = cs.dx;
+    std::vector<double>& dy = cs.dy;
     for (const auto& [root, members] : groups) {
       if (static_cast<int>(members.size()) < options.mask_min_tracks) continue;
       points.clear();
@@ -1443,7 +1503,7 @@ struct GeometricClassifier::Impl {
       TrackGroup group;
       group.box = cv::boundingRect(points);
       group.num_tracks = static_cast<int>(members.size());
-      group.median_flow = {Median(fx), Median(fy)};
+      group.median_flow = {MedianInPlace(&fx), MedianInPlace(&fy)};
       track_groups->push_back(group);
     }
     if (bridge && scale_links && options.cluster_bridge_factor > 1.0 && !groups.empty()) {
@@ -1465,7 +1525,7 @@ struct GeometricClassifier::Impl {
         dy.push_back(derotated[i].y());
       }
       const bool hulled = options.hull_min_tracks > 0 && size >= options.hull_min_tracks;
-      const double derotated_flow = std::hypot(Median(dx), Median(dy));
+      const double derotated_flow = std::hypot(MedianInPlace(&dx), MedianInPlace(&dy));
       const int radius = DiscRadius(hulled, derotated_flow);
       if (hulled) cv::convexHull(points, hull);
       if (collect_wide) {
@@ -1501,8 +1561,7 @@ struct GeometricClassifier::Impl {
   void BridgeGroups(const std::vector<FlowVector>& vectors, const std::vector<VectorLabel>& labels,
                     const std::vector<size_t>& movers, const std::vector<Eigen::Vector2d>& ends,
                     const std::vector<Eigen::Vector2d>& flows, const std::vector<double>& radii,
-                    const Expansion* expansion,
-                    std::unordered_map<int, std::vector<size_t>>* groups) {
+                    const Expansion* expansion, TrackGroups* groups) {
     // Each entry's group, by index into the groups, and a union-find over the groups.
     bridge_group.assign(ends.size(), 0);
     bridge_parent.clear();
@@ -1593,9 +1652,9 @@ struct GeometricClassifier::Impl {
       }
     }
     if (!merged) return;
-    std::unordered_map<int, std::vector<size_t>> bridged;
+    TrackGroups bridged(&frame_pool);  // swapped with *groups: the same resource
     for (auto& [root, members] : *groups) {
-      std::vector<size_t>& into = bridged[find(bridge_group[members[0]])];
+      std::pmr::vector<size_t>& into = bridged[find(bridge_group[members[0]])];
       into.insert(into.end(), members.begin(), members.end());
     }
     groups->swap(bridged);

@@ -2,6 +2,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory_resource>
 #include <unordered_map>
 
 namespace foeground {
@@ -44,7 +45,11 @@ class TrackEvidence {
 
  private:
   TrackEvidenceOptions options_;
-  std::unordered_map<std::int64_t, State> states_;
+  // The states' nodes come from a pool of their own: tracks are born and forgotten every frame
+  // (about 100 a frame on the shipped clip), and a node per birth was a heap allocation each.
+  // (The pool makes the class neither copyable nor movable.)
+  std::pmr::unsynchronized_pool_resource pool_;
+  std::pmr::unordered_map<std::int64_t, State> states_{&pool_};
 };
 
 // Converts an evidence z-score (how many noise sigmas a vector is from the static model) into

@@ -12,4 +12,9 @@ double Percentile(std::vector<double> values, double p);
 // Median = 50th percentile.
 double Median(std::vector<double> values);
 
+// The same values without the copy, for buffers the caller reuses: *values is reordered (a
+// permutation of what it held). Empty input returns NaN.
+double PercentileInPlace(std::vector<double>* values, double p);
+double MedianInPlace(std::vector<double>* values);
+
 }  // namespace foeground
