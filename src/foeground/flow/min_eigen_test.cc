@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -15,9 +16,18 @@ namespace foeground {
 namespace {
 
 // OpenCV computes the Sobel passes with fused multiply-adds where it dispatches to its AVX2 (or
-// AVX-512) code, as CornerMinEigenVal always does; elsewhere (SSE only) the last bits differ.
+// AVX-512) code, as CornerMinEigenVal always does: on a CPU with AVX2 and FMA3, when OpenCV was
+// built with AVX2 among its dispatched code (Debian's is). Elsewhere (SSE only) the last bits
+// differ.
 bool OpenCvFuses() {
-  return cv::checkHardwareSupport(CV_CPU_AVX2) && cv::checkHardwareSupport(CV_CPU_FMA3);
+  if (!cv::checkHardwareSupport(CV_CPU_AVX2) || !cv::checkHardwareSupport(CV_CPU_FMA3)) {
+    return false;
+  }
+  const std::string info = cv::getBuildInformation();
+  const size_t at = info.find("Dispatched code generation:");
+  if (at == std::string::npos) return false;
+  const std::string line = info.substr(at, info.find('\n', at) - at);
+  return line.find("AVX2") != std::string::npos;
 }
 
 struct Difference {
