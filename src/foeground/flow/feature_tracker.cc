@@ -577,7 +577,8 @@ void FeatureTracker::SeedVelocities(size_t num_old, size_t first, int cell_w, in
   for (size_t i = 0; i < num_old; ++i) {
     cell_members_[CellIndex(points_[i], cell_w, cell_h)].push_back(static_cast<int>(i));
   }
-  std::vector<float> vx, vy;
+  std::vector<float>& vx = seed_vx_;  // kept across frames
+  std::vector<float>& vy = seed_vy_;
   auto median = [](std::vector<float>* v) {
     auto mid = v->begin() + v->size() / 2;
     std::nth_element(v->begin(), mid, v->end());

@@ -276,7 +276,8 @@ class FeatureTracker {
   std::vector<cv::Point2f> forward_, backward_from_, backward_;
   std::vector<unsigned char> status_fw_, status_bw_;
   std::vector<float> err_fw_;
-  std::vector<int> candidates_;  // tracks passing the forward checks
+  std::vector<int> candidates_;           // tracks passing the forward checks
+  std::vector<float> seed_vx_, seed_vy_;  // SeedVelocities: the neighbours' velocities
   cv::Mat occupancy_;
   std::vector<std::vector<int>> cell_members_;  // live track indices per grid cell
   std::vector<cv::Rect> cap_regions_;  // CountAndCapCells: priority regions, tracked pixels
