@@ -27,10 +27,14 @@ inline int Reflect101(int p, int len) {
 #define FOEGROUND_FMA_CLONES
 #endif
 // The helpers are inlined into each clone, so that they are compiled for its instructions.
+// Their row pointers never alias (distinct buffers, or rows read only): saying so lets the
+// compiler vectorise the loops that write three planes at once.
 #if defined(__GNUC__)
 #define FOEGROUND_INLINE inline __attribute__((always_inline))
+#define FOEGROUND_RESTRICT __restrict__
 #else
 #define FOEGROUND_INLINE inline
+#define FOEGROUND_RESTRICT
 #endif
 
 // Block sums of one product plane along its rows, in double, reflected at the region's left and
@@ -91,6 +95,25 @@ FOEGROUND_INLINE void ColumnSums(const std::vector<double>& sums, int w, int h, 
   }
 }
 
+// One row of the column passes (dx: smoothing, dy: [-1 0 1]) and the gradient products. The
+// pointers as restrict parameters: GCC vectorises the loop then, not with the same pointers
+// derived inside the caller.
+FOEGROUND_INLINE void ProductsRow(const float* FOEGROUND_RESTRICT up,
+                                  const float* FOEGROUND_RESTRICT mid,
+                                  const float* FOEGROUND_RESTRICT down,
+                                  const float* FOEGROUND_RESTRICT s_up,
+                                  const float* FOEGROUND_RESTRICT s_down,
+                                  float* FOEGROUND_RESTRICT xx, float* FOEGROUND_RESTRICT xy,
+                                  float* FOEGROUND_RESTRICT yy, int w, float k1, float k2) {
+  for (int x = 0; x < w; ++x) {
+    const float dx = std::fma(k1, up[x] + down[x], k2 * mid[x]);
+    const float dy = s_down[x] - s_up[x];
+    xx[x] = dx * dx;
+    xy[x] = dx * dy;
+    yy[x] = dy * dy;
+  }
+}
+
 FOEGROUND_INLINE
 void SobelProducts(const cv::Mat& gray, const cv::Rect& roi, int block_size, MinEigenScratch* s) {
   const int w = roi.width, h = roi.height;
@@ -117,9 +140,9 @@ void SobelProducts(const cv::Mat& gray, const cv::Rect& roi, int block_size, Min
   s->diff.resize(static_cast<size_t>(w) * wh);
   s->smooth.resize(static_cast<size_t>(w) * wh);
   for (int y = 0; y < wh; ++y) {
-    const float* p = s->window.data() + static_cast<size_t>(y) * ww + 1;
-    float* diff = s->diff.data() + static_cast<size_t>(y) * w;
-    float* smooth = s->smooth.data() + static_cast<size_t>(y) * w;
+    const float* FOEGROUND_RESTRICT p = s->window.data() + static_cast<size_t>(y) * ww + 1;
+    float* FOEGROUND_RESTRICT diff = s->diff.data() + static_cast<size_t>(y) * w;
+    float* FOEGROUND_RESTRICT smooth = s->smooth.data() + static_cast<size_t>(y) * w;
     for (int x = 0; x < w; ++x) {
       diff[x] = p[x + 1] - p[x - 1];
       smooth[x] = std::fma(k1, p[x + 1], std::fma(k2, p[x], k1 * p[x - 1]));
@@ -131,21 +154,11 @@ void SobelProducts(const cv::Mat& gray, const cv::Rect& roi, int block_size, Min
   s->xy.resize(n);
   s->yy.resize(n);
   for (int y = 0; y < h; ++y) {
-    const float* up = s->diff.data() + static_cast<size_t>(y) * w;
-    const float* mid = up + w;
-    const float* down = mid + w;
-    const float* s_up = s->smooth.data() + static_cast<size_t>(y) * w;
-    const float* s_down = s_up + 2 * w;
-    float* xx = s->xx.data() + static_cast<size_t>(y) * w;
-    float* xy = s->xy.data() + static_cast<size_t>(y) * w;
-    float* yy = s->yy.data() + static_cast<size_t>(y) * w;
-    for (int x = 0; x < w; ++x) {
-      const float dx = std::fma(k1, up[x] + down[x], k2 * mid[x]);
-      const float dy = s_down[x] - s_up[x];
-      xx[x] = dx * dx;
-      xy[x] = dx * dy;
-      yy[x] = dy * dy;
-    }
+    const size_t row = static_cast<size_t>(y) * w;
+    const float* diff = s->diff.data() + row;
+    const float* smooth = s->smooth.data() + row;
+    ProductsRow(diff, diff + w, diff + 2 * w, smooth, smooth + 2 * w, s->xx.data() + row,
+                s->xy.data() + row, s->yy.data() + row, w, k1, k2);
   }
 }
 
