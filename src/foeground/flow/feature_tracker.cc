@@ -32,16 +32,21 @@ WindowShape ShapeOfWindow(const cv::Mat& deriv, const cv::Point2f& p, int r) {
   const int cx = cvRound(p.x), cy = cvRound(p.y);
   const int x0 = std::max(0, cx - r), x1 = std::min(deriv.cols - 1, cx + r);
   const int y0 = std::max(0, cy - r), y1 = std::min(deriv.rows - 1, cy + r);
-  double a = 0.0, b = 0.0, c = 0.0;
+  // Integer sums: the derivatives are 16-bit (Scharr on 8-bit images, |g| <= 16 x 255), so the
+  // products fit 32 bits and the window's sums 64, exactly, as the double sums they replace were
+  // (below 2^53), and integer additions may be reordered, so the loop vectorises.
+  std::int64_t ia = 0, ib = 0, ic = 0;
   for (int y = y0; y <= y1; ++y) {
-    const cv::Vec2s* d = deriv.ptr<cv::Vec2s>(y);
+    const short* d = deriv.ptr<short>(y);
     for (int x = x0; x <= x1; ++x) {
-      const double gx = d[x][0], gy = d[x][1];
-      a += gx * gx;
-      b += gx * gy;
-      c += gy * gy;
+      const int gx = d[2 * x], gy = d[2 * x + 1];
+      ia += gx * gx;
+      ib += gx * gy;
+      ic += gy * gy;
     }
   }
+  const double a = static_cast<double>(ia), b = static_cast<double>(ib),
+               c = static_cast<double>(ic);
   WindowShape shape;
   const double tr = a + c;
   if (!(tr > 0.0)) {
