@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <stdexcept>
 
 #include <opencv2/core/utility.hpp>
@@ -646,8 +648,18 @@ void SelectGoodFeatures(const cv::Mat& eig, const cv::Mat& mask, int max_corners
             (above[x + 1] <= v) & (row[x - 1] <= v) & (row[x + 1] <= v) & (below[x - 1] <= v) &
             (below[x] <= v) & (below[x + 1] <= v));
       }
-      for (int x = 1; x < cols - 1; ++x) {
+      // Flagged pixels are few: skip eight clear flags at a time.
+      for (int x = 1; x < cols - 1;) {
+        if (x + 8 <= cols - 1) {
+          std::uint64_t eight;
+          std::memcpy(&eight, flag + x, sizeof(eight));
+          if (eight == 0) {
+            x += 8;
+            continue;
+          }
+        }
         if (flag[x]) candidates->push_back({row[x], y * cols + x});
+        ++x;
       }
     }
   } else {
