@@ -13,6 +13,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "foeground/core/stopwatch.h"
+#include "foeground/flow/pyramidal_lk.h"
 
 namespace foeground {
 
@@ -217,8 +218,9 @@ void FeatureTracker::ForwardBackward() {
   // that the forward-backward check cannot tell from a right one.
   forward_.resize(points_.size());
   for (size_t i = 0; i < points_.size(); ++i) forward_[i] = points_[i] + velocities_[i];
-  cv::calcOpticalFlowPyrLK(pyramid_, next_pyramid_, points_, forward_, status_fw_, err_fw_, window,
-                           options_.lk_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+  // cv::calcOpticalFlowPyrLK's results, bit for bit, in about half its time (flow/pyramidal_lk.h).
+  TrackPyramidalLK(pyramid_, next_pyramid_, points_, &forward_, &status_fw_, &err_fw_, window,
+                   options_.lk_levels, criteria);
   // Every check but forward-backward and the corner ratio depends on the forward pass alone:
   // run the backward pass only on the tracks that pass them. LK treats every point on its own,
   // so the backward result of a track is the same whichever others are tracked with it.
@@ -244,9 +246,8 @@ void FeatureTracker::ForwardBackward() {
   if (!candidates_.empty()) {
     // No error output: OpenCV then skips the patch-error pass, which only the forward
     // direction needs.
-    cv::calcOpticalFlowPyrLK(next_pyramid_, pyramid_, backward_from_, backward_, status_bw_,
-                             cv::noArray(), window, options_.lk_levels, criteria,
-                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    TrackPyramidalLK(next_pyramid_, pyramid_, backward_from_, &backward_, &status_bw_, nullptr,
+                     window, options_.lk_levels, criteria);
   }
   pending_lk_ = true;
 }

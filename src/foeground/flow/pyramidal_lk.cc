@@ -1,0 +1,615 @@
+#include "foeground/flow/pyramidal_lk.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cfloat>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+
+#include <opencv2/core/utility.hpp>
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define FOEGROUND_LK_AVX2 1
+#include <immintrin.h>
+#else
+#define FOEGROUND_LK_AVX2 0
+#endif
+
+// This file is compiled with -ffp-contract=off (src/foeground/flow/CMakeLists.txt): OpenCV's
+// lkpyramid.cpp is built for baseline x86-64, where no multiply-add is fused, and every float
+// operation below must round as its counterpart there does.
+
+namespace foeground {
+namespace {
+
+constexpr int kWBits = 14;                      // bilinear weights in units of 1/2^14
+constexpr float kFloatScale = 1.f / (1 << 20);  // OpenCV's FLT_SCALE: sums to float units
+constexpr int kFast = 16;                       // windows up to 16 x 16 take the AVX2 path
+constexpr std::int64_t kExact = 1 << 24;        // integers below this are exact in float
+
+std::atomic<long long> g_integer_iterations{0};
+std::atomic<long long> g_ordered_iterations{0};
+
+struct Weights {
+  int w00, w01, w10, w11;
+};
+
+// OpenCV's weights for the sub-pixel offset (a, b), rounded the same way.
+inline Weights BilinearWeights(float a, float b) {
+  Weights w;
+  w.w00 = cvRound((1.f - a) * (1.f - b) * (1 << kWBits));
+  w.w01 = cvRound(a * (1.f - b) * (1 << kWBits));
+  w.w10 = cvRound((1.f - a) * b * (1 << kWBits));
+  w.w11 = (1 << kWBits) - w.w00 - w.w01 - w.w10;
+  return w;
+}
+
+// The window in the previous image: intensities (1/32 units) and derivatives, row stride
+// `stride`; at strides > width the columns beyond the width hold zeros.
+struct Patch {
+  int width = 0, height = 0, stride = 0;
+  short* ival = nullptr;
+  short* ix = nullptr;
+  short* iy = nullptr;
+  short* abs_ix = nullptr;  // |ix|, |iy|: the AVX2 path's magnitude bound
+  short* abs_iy = nullptr;
+  short* diff = nullptr;  // the last iteration's J - I
+};
+
+// One level's images: the 8-bit level and (previous image only) its derivatives.
+struct Level {
+  const cv::Mat* image = nullptr;
+  const cv::Mat* deriv = nullptr;
+  int right_slack = 0;  // readable pixels right of the level's last column (the pyramid border)
+  int deriv_right_slack = 0;  // the same for the derivatives (previous image only)
+};
+
+// --- The exact order: OpenCV's sums as its loops take them --------------------------------------
+
+// Extracts the patch at integer corner (x0, y0) with weights w and returns the covariance sums
+// (before FLT_SCALE): per row, the pixels of whole 8-pixel blocks into four float lanes (pixel
+// k of each half-block into lane k), the rest into one scalar sum; the lanes reduced as
+// (l0 + l2) + (l1 + l3) and added to the scalar sum.
+void ExtractPatch(const Level& level, int x0, int y0, const Weights& w, Patch* p) {
+  const cv::Mat& img = *level.image;
+  const cv::Mat& der = *level.deriv;
+  const int step = static_cast<int>(img.step);
+  const int dstep = static_cast<int>(der.step / der.elemSize1());
+  for (int y = 0; y < p->height; ++y) {
+    const uchar* src = img.ptr() + static_cast<std::ptrdiff_t>(y + y0) * step + x0;
+    const short* d = der.ptr<short>() + static_cast<std::ptrdiff_t>(y + y0) * dstep + 2 * x0;
+    short* iv = p->ival + y * p->stride;
+    short* ix = p->ix + y * p->stride;
+    short* iy = p->iy + y * p->stride;
+    for (int x = 0; x < p->width; ++x) {
+      iv[x] = static_cast<short>((src[x] * w.w00 + src[x + 1] * w.w01 + src[x + step] * w.w10 +
+                                  src[x + step + 1] * w.w11 + (1 << (kWBits - 5 - 1))) >>
+                                 (kWBits - 5));
+      const short* q = d + 2 * x;
+      ix[x] = static_cast<short>((q[0] * w.w00 + q[2] * w.w01 + q[dstep] * w.w10 +
+                                  q[dstep + 2] * w.w11 + (1 << (kWBits - 1))) >>
+                                 kWBits);
+      iy[x] = static_cast<short>((q[1] * w.w00 + q[3] * w.w01 + q[dstep + 1] * w.w10 +
+                                  q[dstep + 3] * w.w11 + (1 << (kWBits - 1))) >>
+                                 kWBits);
+    }
+    for (int x = p->width; x < p->stride; ++x) ix[x] = iy[x] = iv[x] = 0;
+    if (p->abs_ix != nullptr) {
+      short* ax = p->abs_ix + y * p->stride;
+      short* ay = p->abs_iy + y * p->stride;
+      for (int x = 0; x < p->stride; ++x) {
+        ax[x] = static_cast<short>(std::abs(ix[x]));
+        ay[x] = static_cast<short>(std::abs(iy[x]));
+      }
+    }
+  }
+}
+
+void CovarianceSums(const Patch& p, float* a11, float* a12, float* a22) {
+  const int blocks = p.width / 8 * 8;
+  float l11[4] = {0.f, 0.f, 0.f, 0.f}, l12[4] = {0.f, 0.f, 0.f, 0.f}, l22[4] = {0.f, 0.f, 0.f, 0.f};
+  float s11 = 0.f, s12 = 0.f, s22 = 0.f;
+  for (int y = 0; y < p.height; ++y) {
+    const short* ix = p.ix + y * p.stride;
+    const short* iy = p.iy + y * p.stride;
+    for (int x = 0; x < blocks; x += 4) {
+      for (int k = 0; k < 4; ++k) {
+        // Products of values below 2^12 in magnitude: exact in float, as OpenCV's are.
+        const float fx = ix[x + k], fy = iy[x + k];
+        l22[k] = l22[k] + fy * fy;
+        l12[k] = l12[k] + fx * fy;
+        l11[k] = l11[k] + fx * fx;
+      }
+    }
+    for (int x = blocks; x < p.width; ++x) {
+      s11 += static_cast<float>(ix[x] * ix[x]);
+      s12 += static_cast<float>(ix[x] * iy[x]);
+      s22 += static_cast<float>(iy[x] * iy[x]);
+    }
+  }
+  *a11 = s11 + ((l11[0] + l11[2]) + (l11[1] + l11[3]));
+  *a12 = s12 + ((l12[0] + l12[2]) + (l12[1] + l12[3]));
+  *a22 = s22 + ((l22[0] + l22[2]) + (l22[1] + l22[3]));
+}
+
+// J - I over the window at (x0, y0) of the next image, into p->diff.
+void Differences(const cv::Mat& next, int x0, int y0, const Weights& w, Patch* p) {
+  const int step = static_cast<int>(next.step);
+  for (int y = 0; y < p->height; ++y) {
+    const uchar* src = next.ptr() + static_cast<std::ptrdiff_t>(y + y0) * step + x0;
+    const short* iv = p->ival + y * p->stride;
+    short* df = p->diff + y * p->stride;
+    for (int x = 0; x < p->width; ++x) {
+      const int j = (src[x] * w.w00 + src[x + 1] * w.w01 + src[x + step] * w.w10 +
+                     src[x + step + 1] * w.w11 + (1 << (kWBits - 5 - 1))) >>
+                    (kWBits - 5);
+      df[x] = static_cast<short>(j - iv[x]);
+    }
+  }
+}
+
+// The mismatch vector from p.diff in OpenCV's order: per row and 8-pixel block, pixel pairs
+// (k, k + 4) summed in integers, each pair converted and added to its float lane (x and y
+// products of pixels 0/4, 1/5 into the first four lanes, 2/6, 3/7 into the second four); the rest
+// of the row into one scalar sum each; at the end the lanes of both halves added pairwise and the
+// x (y) lanes to the scalar sum.
+void OrderedMismatch(const Patch& p, float* b1, float* b2) {
+  const int blocks = p.width / 8 * 8;
+  float q0[4] = {0.f, 0.f, 0.f, 0.f}, q1[4] = {0.f, 0.f, 0.f, 0.f};
+  float s1 = 0.f, s2 = 0.f;
+  for (int y = 0; y < p.height; ++y) {
+    const short* d = p.diff + y * p.stride;
+    const short* ix = p.ix + y * p.stride;
+    const short* iy = p.iy + y * p.stride;
+    for (int x = 0; x < blocks; x += 8) {
+      const short* e = d + x;
+      const short* gx = ix + x;
+      const short* gy = iy + x;
+      q0[0] += static_cast<float>(e[0] * gx[0] + e[4] * gx[4]);
+      q0[1] += static_cast<float>(e[0] * gy[0] + e[4] * gy[4]);
+      q0[2] += static_cast<float>(e[1] * gx[1] + e[5] * gx[5]);
+      q0[3] += static_cast<float>(e[1] * gy[1] + e[5] * gy[5]);
+      q1[0] += static_cast<float>(e[2] * gx[2] + e[6] * gx[6]);
+      q1[1] += static_cast<float>(e[2] * gy[2] + e[6] * gy[6]);
+      q1[2] += static_cast<float>(e[3] * gx[3] + e[7] * gx[7]);
+      q1[3] += static_cast<float>(e[3] * gy[3] + e[7] * gy[7]);
+    }
+    for (int x = blocks; x < p.width; ++x) {
+      s1 += static_cast<float>(d[x] * ix[x]);
+      s2 += static_cast<float>(d[x] * iy[x]);
+    }
+  }
+  const float t0 = q0[0] + q1[0], t1 = q0[1] + q1[1], t2 = q0[2] + q1[2], t3 = q0[3] + q1[3];
+  *b1 = s1 + (t0 + t2);
+  *b2 = s2 + (t1 + t3);
+}
+
+// The patch error: the mean absolute difference in intensity units. OpenCV sums |J - I| in
+// float, pixel by pixel; below 2^24 (windows up to 45 x 45) the integer sum is the same number.
+float PatchError(const cv::Mat& next, int x0, int y0, const Weights& w, Patch* p) {
+  Differences(next, x0, y0, w, p);
+  const int n = p->width * p->height;
+  float sum = 0.f;
+  if (static_cast<std::int64_t>(n) * 8160 < kExact) {
+    std::int64_t s = 0;
+    for (int y = 0; y < p->height; ++y) {
+      const short* d = p->diff + y * p->stride;
+      for (int x = 0; x < p->width; ++x) s += std::abs(d[x]);
+    }
+    sum = static_cast<float>(s);
+  } else {
+    for (int y = 0; y < p->height; ++y) {
+      const short* d = p->diff + y * p->stride;
+      for (int x = 0; x < p->width; ++x) sum += std::abs(static_cast<float>(d[x]));
+    }
+  }
+  return sum * 1.f / static_cast<float>(32 * n);
+}
+
+#if FOEGROUND_LK_AVX2
+#define FOEGROUND_AVX2 __attribute__((target("avx2")))
+#define FOEGROUND_AVX2_INLINE inline __attribute__((target("avx2"), always_inline))
+
+// madd weight pairs: (pixel, right neighbour) x (w00, w01), the row below x (w10, w11).
+FOEGROUND_AVX2_INLINE __m256i WeightPair(int left, int right) {
+  return _mm256_set1_epi32(static_cast<int>((static_cast<unsigned>(right) << 16) |
+                                            (static_cast<unsigned>(left) & 0xffffu)));
+}
+
+FOEGROUND_AVX2_INLINE __m256i LoadShorts(const short* p) {
+  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+}
+
+FOEGROUND_AVX2_INLINE __m256i Load16(const uchar* p) {
+  return _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+}
+
+// Bilinear intensities (1/32 units) of 16 pixels of an 8-bit row: reads 17 bytes of the row and
+// of the one below. unpack and pack both work within 128-bit halves, so the order comes back.
+FOEGROUND_AVX2_INLINE __m256i InterpolateRow(const uchar* row, int step, __m256i top,
+                                             __m256i bottom) {
+  const __m256i a = Load16(row), b = Load16(row + 1);
+  const __m256i c = Load16(row + step), d = Load16(row + step + 1);
+  const __m256i half = _mm256_set1_epi32(1 << (kWBits - 5 - 1));
+  __m256i lo = _mm256_add_epi32(_mm256_madd_epi16(_mm256_unpacklo_epi16(a, b), top),
+                                _mm256_madd_epi16(_mm256_unpacklo_epi16(c, d), bottom));
+  __m256i hi = _mm256_add_epi32(_mm256_madd_epi16(_mm256_unpackhi_epi16(a, b), top),
+                                _mm256_madd_epi16(_mm256_unpackhi_epi16(c, d), bottom));
+  lo = _mm256_srai_epi32(_mm256_add_epi32(lo, half), kWBits - 5);
+  hi = _mm256_srai_epi32(_mm256_add_epi32(hi, half), kWBits - 5);
+  return _mm256_packs_epi32(lo, hi);
+}
+
+// Bilinear derivatives of 8 pixels of an interleaved (x, y) row: x in the low 128 bits, y in the
+// high. Reads 9 pixels of the row and of the one below (dstep: shorts per row).
+FOEGROUND_AVX2_INLINE __m256i InterpolateDerivatives(const short* row, int dstep, __m256i top,
+                                                     __m256i bottom) {
+  const __m256i a = LoadShorts(row), b = LoadShorts(row + 2);
+  const __m256i c = LoadShorts(row + dstep), d = LoadShorts(row + dstep + 2);
+  const __m256i half = _mm256_set1_epi32(1 << (kWBits - 1));
+  // (x_i, x_i+1), (y_i, y_i+1) pairs: the results come out as x0 y0 x1 y1 | x4 y4 x5 y5 (lo)
+  // and x2 y2 x3 y3 | x6 y6 x7 y7 (hi), and pack to x0 y0 ... x3 y3 | x4 y4 ... x7 y7.
+  __m256i lo = _mm256_add_epi32(_mm256_madd_epi16(_mm256_unpacklo_epi16(a, b), top),
+                                _mm256_madd_epi16(_mm256_unpacklo_epi16(c, d), bottom));
+  __m256i hi = _mm256_add_epi32(_mm256_madd_epi16(_mm256_unpackhi_epi16(a, b), top),
+                                _mm256_madd_epi16(_mm256_unpackhi_epi16(c, d), bottom));
+  lo = _mm256_srai_epi32(_mm256_add_epi32(lo, half), kWBits);
+  hi = _mm256_srai_epi32(_mm256_add_epi32(hi, half), kWBits);
+  const __m256i xy = _mm256_packs_epi32(lo, hi);
+  // x0..x3 y0..y3 | x4..x7 y4..y7, then x0..x7 | y0..y7.
+  const __m256i split = _mm256_setr_epi8(0, 1, 4, 5, 8, 9, 12, 13, 2, 3, 6, 7, 10, 11, 14, 15, 0, 1,
+                                         4, 5, 8, 9, 12, 13, 2, 3, 6, 7, 10, 11, 14, 15);
+  return _mm256_permute4x64_epi64(_mm256_shuffle_epi8(xy, split), 0xd8);
+}
+
+// ExtractPatch for windows up to 16 px wide (stride 16), the same values; the covariance sums
+// stay with CovarianceSums (they seldom stay below 2^24). Reads 17 pixels of each row.
+FOEGROUND_AVX2 void ExtractPatchAvx2(const Level& level, int x0, int y0, const Weights& w,
+                                     Patch* p) {
+  const cv::Mat& img = *level.image;
+  const cv::Mat& der = *level.deriv;
+  const int step = static_cast<int>(img.step);
+  const int dstep = static_cast<int>(der.step / der.elemSize1());
+  const __m256i top = WeightPair(w.w00, w.w01), bottom = WeightPair(w.w10, w.w11);
+  alignas(32) short lanes[kFast];
+  for (int i = 0; i < kFast; ++i) lanes[i] = i < p->width ? -1 : 0;
+  const __m256i valid = _mm256_load_si256(reinterpret_cast<const __m256i*>(lanes));
+  for (int y = 0; y < p->height; ++y) {
+    const uchar* src = img.ptr() + static_cast<std::ptrdiff_t>(y + y0) * step + x0;
+    const short* d = der.ptr<short>() + static_cast<std::ptrdiff_t>(y + y0) * dstep + 2 * x0;
+    const int o = y * kFast;
+    const __m256i iv = _mm256_and_si256(InterpolateRow(src, step, top, bottom), valid);
+    const __m256i first = InterpolateDerivatives(d, dstep, top, bottom);
+    const __m256i second = InterpolateDerivatives(d + 16, dstep, top, bottom);
+    const __m256i gx = _mm256_and_si256(_mm256_permute2x128_si256(first, second, 0x20), valid);
+    const __m256i gy = _mm256_and_si256(_mm256_permute2x128_si256(first, second, 0x31), valid);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(p->ival + o), iv);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(p->ix + o), gx);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(p->iy + o), gy);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(p->abs_ix + o), _mm256_abs_epi16(gx));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(p->abs_iy + o), _mm256_abs_epi16(gy));
+  }
+}
+
+// J - I of the window at (x0, y0) into p->diff, zero beyond the width. Reads 17 pixels a row.
+FOEGROUND_AVX2_INLINE void DifferencesAvx2(const cv::Mat& next, int x0, int y0, const Weights& w,
+                                           Patch* p) {
+  const int step = static_cast<int>(next.step);
+  const __m256i top = WeightPair(w.w00, w.w01), bottom = WeightPair(w.w10, w.w11);
+  alignas(32) short lanes[kFast];
+  for (int i = 0; i < kFast; ++i) lanes[i] = i < p->width ? -1 : 0;
+  const __m256i valid = _mm256_load_si256(reinterpret_cast<const __m256i*>(lanes));
+  const uchar* row = next.ptr() + static_cast<std::ptrdiff_t>(y0) * step + x0;
+  for (int y = 0; y < p->height; ++y, row += step) {
+    const int o = y * kFast;
+    const __m256i iv = _mm256_load_si256(reinterpret_cast<const __m256i*>(p->ival + o));
+    const __m256i df =
+        _mm256_and_si256(_mm256_sub_epi16(InterpolateRow(row, step, top, bottom), iv), valid);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(p->diff + o), df);
+  }
+}
+
+// The mismatch vector with AVX2 (stride 16): the products summed in 32-bit lanes (exact: at most
+// 16 rows of pairs of |8160 x 4080|), with their magnitudes. Returns false, leaving p->diff
+// filled, when either magnitude sum reaches 2^24: then only OpenCV's order gives its result.
+FOEGROUND_AVX2 bool IntegerMismatch(const cv::Mat& next, int x0, int y0, const Weights& w, Patch* p,
+                                    float* b1, float* b2) {
+  DifferencesAvx2(next, x0, y0, w, p);
+  __m256i sx = _mm256_setzero_si256(), sy = _mm256_setzero_si256();
+  __m256i ax = _mm256_setzero_si256(), ay = _mm256_setzero_si256();
+  for (int y = 0; y < p->height; ++y) {
+    const int o = y * kFast;
+    const __m256i df = LoadShorts(p->diff + o);
+    const __m256i dm = _mm256_abs_epi16(df);
+    sx = _mm256_add_epi32(sx, _mm256_madd_epi16(df, LoadShorts(p->ix + o)));
+    sy = _mm256_add_epi32(sy, _mm256_madd_epi16(df, LoadShorts(p->iy + o)));
+    ax = _mm256_add_epi32(ax, _mm256_madd_epi16(dm, LoadShorts(p->abs_ix + o)));
+    ay = _mm256_add_epi32(ay, _mm256_madd_epi16(dm, LoadShorts(p->abs_iy + o)));
+  }
+  alignas(32) int lanes[4][8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[0]), sx);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[1]), sy);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[2]), ax);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[3]), ay);
+  std::int64_t sum[4] = {0, 0, 0, 0};
+  for (int i = 0; i < 4; ++i) {
+    for (int k = 0; k < 8; ++k) sum[i] += lanes[i][k];
+  }
+  if (sum[2] >= kExact || sum[3] >= kExact) return false;
+  // Every product and partial sum is an integer below 2^24 in magnitude: OpenCV's float sums,
+  // in any order, are exactly these.
+  *b1 = static_cast<float>(sum[0]);
+  *b2 = static_cast<float>(sum[1]);
+  return true;
+}
+
+// PatchError for windows up to 16 x 16 (exact integer sum, as in PatchError).
+FOEGROUND_AVX2 float PatchErrorAvx2(const cv::Mat& next, int x0, int y0, const Weights& w,
+                                    Patch* p) {
+  DifferencesAvx2(next, x0, y0, w, p);
+  __m256i s = _mm256_setzero_si256();
+  const __m256i ones = _mm256_set1_epi16(1);
+  for (int y = 0; y < p->height; ++y) {
+    const __m256i df = _mm256_load_si256(reinterpret_cast<const __m256i*>(p->diff + y * kFast));
+    s = _mm256_add_epi32(s, _mm256_madd_epi16(_mm256_abs_epi16(df), ones));
+  }
+  alignas(32) int lanes[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), s);
+  std::int64_t sum = 0;
+  for (int k = 0; k < 8; ++k) sum += lanes[k];
+  return static_cast<float>(sum) * 1.f / static_cast<float>(32 * p->width * p->height);
+}
+
+bool HaveAvx2() {
+  static const bool have = __builtin_cpu_supports("avx2");
+  return have;
+}
+#endif
+
+struct Config {
+  cv::Size window;
+  int max_level = 0;
+  int max_count = 30;
+  double epsilon = 1e-4;  // squared, as OpenCV compares it
+  float min_eigen = 1e-4f;
+  bool avx2 = false;
+};
+
+// One point through all levels, as OpenCV's LKTrackerInvoker takes it through each in turn.
+void TrackPoint(const Config& cfg, const std::vector<Level>& prev, const std::vector<Level>& next,
+                const cv::Point2f& prev_point, cv::Point2f* next_point, unsigned char* status,
+                float* error, Patch* p, long long* integer_iterations,
+                long long* ordered_iterations) {
+  const cv::Size win = cfg.window;
+  const cv::Point2f half_win((win.width - 1) * 0.5f, (win.height - 1) * 0.5f);
+  *status = 1;
+  cv::Point2f next_pt_out = *next_point;
+  for (int level = cfg.max_level; level >= 0; --level) {
+    const cv::Mat& img_i = *prev[level].image;
+    const cv::Mat& img_j = *next[level].image;
+    const cv::Point2f scaled = prev_point * static_cast<float>(1. / (1 << level));
+    next_pt_out = level == cfg.max_level ? next_pt_out * static_cast<float>(1. / (1 << level))
+                                         : next_pt_out * 2.f;
+
+    cv::Point2f prev_pt = scaled - half_win;
+    const int ix0 = cvFloor(prev_pt.x), iy0 = cvFloor(prev_pt.y);
+    if (ix0 < -win.width || ix0 >= img_i.cols || iy0 < -win.height || iy0 >= img_i.rows) {
+      if (level == 0) {
+        *status = 0;
+        if (error != nullptr) *error = 0.f;
+      }
+      continue;
+    }
+    const Weights wp = BilinearWeights(prev_pt.x - ix0, prev_pt.y - iy0);
+    const bool fast_window = cfg.avx2 && p->stride == kFast;
+#if FOEGROUND_LK_AVX2
+    // The vector loads read 17 pixels of a row from the window's left edge: within the pyramid's
+    // border unless the window hangs over the right edge of the bordered level.
+    if (fast_window && ix0 + kFast + 1 <= img_i.cols + prev[level].right_slack &&
+        ix0 + kFast + 1 <= img_i.cols + prev[level].deriv_right_slack) {
+      ExtractPatchAvx2(prev[level], ix0, iy0, wp, p);
+    } else {
+      ExtractPatch(prev[level], ix0, iy0, wp, p);
+    }
+#else
+    ExtractPatch(prev[level], ix0, iy0, wp, p);
+#endif
+    float s11, s12, s22;
+    CovarianceSums(*p, &s11, &s12, &s22);
+    const float a11 = s11 * kFloatScale, a12 = s12 * kFloatScale, a22 = s22 * kFloatScale;
+    float det = a11 * a22 - a12 * a12;
+    const float min_eig = (a22 + a11 - std::sqrt((a11 - a22) * (a11 - a22) + 4.f * a12 * a12)) /
+                          static_cast<float>(2 * win.width * win.height);
+    if (min_eig < cfg.min_eigen || det < FLT_EPSILON) {
+      if (level == 0) *status = 0;
+      continue;
+    }
+    det = 1.f / det;
+
+    cv::Point2f next_pt = next_pt_out - half_win;
+    cv::Point2f prev_delta;
+    for (int j = 0; j < cfg.max_count; ++j) {
+      const int jx = cvFloor(next_pt.x), jy = cvFloor(next_pt.y);
+      if (jx < -win.width || jx >= img_j.cols || jy < -win.height || jy >= img_j.rows) {
+        if (level == 0) *status = 0;
+        break;
+      }
+      const Weights wn = BilinearWeights(next_pt.x - jx, next_pt.y - jy);
+      float b1 = 0.f, b2 = 0.f;
+      bool done = false;
+#if FOEGROUND_LK_AVX2
+      if (fast_window && jx + kFast + 1 <= img_j.cols + next[level].right_slack) {
+        done = IntegerMismatch(img_j, jx, jy, wn, p, &b1, &b2);
+        if (!done) OrderedMismatch(*p, &b1, &b2);
+        if (done) {
+          ++*integer_iterations;
+        } else {
+          ++*ordered_iterations;
+        }
+        done = true;
+      }
+#endif
+      if (!done) {
+        Differences(img_j, jx, jy, wn, p);
+        OrderedMismatch(*p, &b1, &b2);
+        ++*ordered_iterations;
+      }
+      b1 *= kFloatScale;
+      b2 *= kFloatScale;
+      const cv::Point2f delta(static_cast<float>((a12 * b2 - a22 * b1) * det),
+                              static_cast<float>((a12 * b1 - a11 * b2) * det));
+      next_pt += delta;
+      next_pt_out = next_pt + half_win;
+      if (delta.ddot(delta) <= cfg.epsilon) break;
+      if (j > 0 && std::abs(delta.x + prev_delta.x) < 0.01 &&
+          std::abs(delta.y + prev_delta.y) < 0.01) {
+        next_pt_out -= delta * 0.5f;
+        break;
+      }
+      prev_delta = delta;
+    }
+
+    if (*status && error != nullptr && level == 0) {
+      const cv::Point2f q = next_pt_out - half_win;
+      const int ex = cvFloor(q.x), ey = cvFloor(q.y);
+      if (ex < -win.width || ex >= img_j.cols || ey < -win.height || ey >= img_j.rows) {
+        *status = 0;
+        continue;
+      }
+      const Weights we = BilinearWeights(q.x - ex, q.y - ey);
+#if FOEGROUND_LK_AVX2
+      if (fast_window && ex + kFast + 1 <= img_j.cols + next[level].right_slack) {
+        *error = PatchErrorAvx2(img_j, ex, ey, we, p);
+        continue;
+      }
+#endif
+      *error = PatchError(img_j, ex, ey, we, p);
+    }
+  }
+  *next_point = next_pt_out;
+}
+
+// The levels of a pyramid built with derivatives: image, derivative, image, ...
+std::vector<Level> Levels(const std::vector<cv::Mat>& pyramid, const char* name) {
+  if (pyramid.size() < 2 || pyramid.size() % 2 != 0 || pyramid[1].type() != CV_16SC2) {
+    throw std::invalid_argument(std::string(name) +
+                                ": a pyramid with derivatives (cv::buildOpticalFlowPyramid(..., "
+                                "true)) is required");
+  }
+  std::vector<Level> levels(pyramid.size() / 2);
+  for (size_t i = 0; i < levels.size(); ++i) {
+    const cv::Mat& img = pyramid[2 * i];
+    if (img.type() != CV_8UC1 || pyramid[2 * i + 1].size() != img.size()) {
+      throw std::invalid_argument(std::string(name) + ": level " + std::to_string(i) +
+                                  " is not 8-bit single-channel with derivatives of its size");
+    }
+    cv::Size whole;
+    cv::Point ofs;
+    img.locateROI(whole, ofs);
+    levels[i].image = &pyramid[2 * i];
+    levels[i].deriv = &pyramid[2 * i + 1];
+    levels[i].right_slack = whole.width - ofs.x - img.cols;
+    pyramid[2 * i + 1].locateROI(whole, ofs);
+    levels[i].deriv_right_slack = whole.width - ofs.x - img.cols;
+  }
+  return levels;
+}
+
+}  // namespace
+
+void TrackPyramidalLK(const std::vector<cv::Mat>& prev_pyramid,
+                      const std::vector<cv::Mat>& next_pyramid,
+                      const std::vector<cv::Point2f>& prev_points,
+                      std::vector<cv::Point2f>* next_points, std::vector<unsigned char>* status,
+                      std::vector<float>* error, cv::Size window, int max_level,
+                      const cv::TermCriteria& criteria) {
+  if (window.width <= 2 || window.height <= 2) {
+    throw std::invalid_argument("TrackPyramidalLK: window must be larger than 2 x 2");
+  }
+  if (max_level < 0) throw std::invalid_argument("TrackPyramidalLK: max_level must be >= 0");
+  if (prev_points.empty()) {
+    next_points->clear();
+    status->clear();
+    if (error != nullptr) error->clear();
+    return;
+  }
+  if (next_points->size() != prev_points.size()) {
+    throw std::invalid_argument("TrackPyramidalLK: next_points must hold one guess per point");
+  }
+  const std::vector<Level> prev = Levels(prev_pyramid, "prev_pyramid");
+  const std::vector<Level> next = Levels(next_pyramid, "next_pyramid");
+  Config cfg;
+  cfg.window = window;
+  cfg.max_level =
+      std::min({max_level, static_cast<int>(prev.size()) - 1, static_cast<int>(next.size()) - 1});
+  for (int l = 0; l <= cfg.max_level; ++l) {
+    if (prev[l].image->size() != next[l].image->size()) {
+      throw std::invalid_argument("TrackPyramidalLK: the pyramids' level " + std::to_string(l) +
+                                  " sizes differ");
+    }
+  }
+  // OpenCV's clamps: at most 100 iterations, epsilon in [0, 10], compared squared.
+  cfg.max_count = (criteria.type & cv::TermCriteria::COUNT) == 0
+                      ? 30
+                      : std::min(std::max(criteria.maxCount, 0), 100);
+  const double eps = (criteria.type & cv::TermCriteria::EPS) == 0
+                         ? 0.01
+                         : std::min(std::max(criteria.epsilon, 0.), 10.);
+  cfg.epsilon = eps * eps;
+#if FOEGROUND_LK_AVX2
+  cfg.avx2 = HaveAvx2();
+#endif
+
+  const int n = static_cast<int>(prev_points.size());
+  status->resize(n);
+  if (error != nullptr) error->resize(n);
+  const bool fast = window.width <= kFast && window.height <= kFast;
+  cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& range) {
+    const int stride = fast ? kFast : window.width;
+    const int rows = fast ? kFast : window.height;
+    // Six planes: intensities, derivatives, their magnitudes, differences.
+    alignas(32) short fixed[6 * kFast * kFast];
+    std::vector<short> heap;
+    short* base = fixed;
+    if (!fast) {
+      heap.resize(static_cast<size_t>(6) * stride * rows);
+      base = heap.data();
+    }
+    Patch p;
+    p.width = window.width;
+    p.height = window.height;
+    p.stride = stride;
+    const int plane = stride * rows;
+    p.ival = base;
+    p.ix = base + plane;
+    p.iy = base + 2 * plane;
+    p.abs_ix = base + 3 * plane;
+    p.abs_iy = base + 4 * plane;
+    p.diff = base + 5 * plane;
+    long long integer_iterations = 0, ordered_iterations = 0;
+    for (int i = range.start; i < range.end; ++i) {
+      TrackPoint(cfg, prev, next, prev_points[i], &(*next_points)[i], &(*status)[i],
+                 error != nullptr ? &(*error)[i] : nullptr, &p, &integer_iterations,
+                 &ordered_iterations);
+    }
+    g_integer_iterations += integer_iterations;
+    g_ordered_iterations += ordered_iterations;
+  });
+}
+
+PyramidalLKCounters GetPyramidalLKCounters() {
+  PyramidalLKCounters c;
+  c.integer_iterations = g_integer_iterations.load();
+  c.ordered_iterations = g_ordered_iterations.load();
+  return c;
+}
+
+void ResetPyramidalLKCounters() {
+  g_integer_iterations = 0;
+  g_ordered_iterations = 0;
+}
+
+}  // namespace foeground
