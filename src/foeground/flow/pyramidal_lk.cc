@@ -32,6 +32,8 @@ constexpr std::int64_t kExact = 1 << 24;        // integers below this are exact
 
 std::atomic<long long> g_integer_iterations{0};
 std::atomic<long long> g_ordered_iterations{0};
+std::atomic<long long> g_integer_covariances{0};
+std::atomic<long long> g_ordered_covariances{0};
 
 struct Weights {
   int w00, w01, w10, w11;
@@ -48,15 +50,20 @@ inline Weights BilinearWeights(float a, float b) {
 }
 
 // The window in the previous image: intensities (1/32 units) and derivatives, row stride
-// `stride`; at strides > width the columns beyond the width hold zeros.
+// `stride`; storage columns not holding a window column hold zeros. In the AVX2 layout (stride
+// 16) the columns of each whole 8-pixel block are stored as 0 4 1 5 2 6 3 7, so that a pairwise
+// multiply-add gives the sums of pixel pairs (k, k + 4) that OpenCV keeps in float lane k.
 struct Patch {
   int width = 0, height = 0, stride = 0;
+  int blocks = 0;            // whole 8-pixel blocks of a row: OpenCV's vector loop
+  const int* col = nullptr;  // storage column of window column x (nullptr: x)
   short* ival = nullptr;
   short* ix = nullptr;
   short* iy = nullptr;
-  short* abs_ix = nullptr;  // |ix|, |iy|: the AVX2 path's magnitude bound
+  short* abs_ix = nullptr;  // |ix|, |iy|: the AVX2 path's magnitude bounds
   short* abs_iy = nullptr;
   short* diff = nullptr;  // the last iteration's J - I
+  int Col(int x) const { return col != nullptr ? col[x] : x; }
 };
 
 // One level's images: the 8-bit level and (previous image only) its derivatives.
@@ -84,19 +91,20 @@ void ExtractPatch(const Level& level, int x0, int y0, const Weights& w, Patch* p
     short* iv = p->ival + y * p->stride;
     short* ix = p->ix + y * p->stride;
     short* iy = p->iy + y * p->stride;
+    for (int x = p->width; x < p->stride; ++x) ix[x] = iy[x] = iv[x] = 0;  // the free columns
     for (int x = 0; x < p->width; ++x) {
-      iv[x] = static_cast<short>((src[x] * w.w00 + src[x + 1] * w.w01 + src[x + step] * w.w10 +
+      const int c = p->Col(x);
+      iv[c] = static_cast<short>((src[x] * w.w00 + src[x + 1] * w.w01 + src[x + step] * w.w10 +
                                   src[x + step + 1] * w.w11 + (1 << (kWBits - 5 - 1))) >>
                                  (kWBits - 5));
       const short* q = d + 2 * x;
-      ix[x] = static_cast<short>((q[0] * w.w00 + q[2] * w.w01 + q[dstep] * w.w10 +
+      ix[c] = static_cast<short>((q[0] * w.w00 + q[2] * w.w01 + q[dstep] * w.w10 +
                                   q[dstep + 2] * w.w11 + (1 << (kWBits - 1))) >>
                                  kWBits);
-      iy[x] = static_cast<short>((q[1] * w.w00 + q[3] * w.w01 + q[dstep + 1] * w.w10 +
+      iy[c] = static_cast<short>((q[1] * w.w00 + q[3] * w.w01 + q[dstep + 1] * w.w10 +
                                   q[dstep + 3] * w.w11 + (1 << (kWBits - 1))) >>
                                  kWBits);
     }
-    for (int x = p->width; x < p->stride; ++x) ix[x] = iy[x] = iv[x] = 0;
     if (p->abs_ix != nullptr) {
       short* ax = p->abs_ix + y * p->stride;
       short* ay = p->abs_iy + y * p->stride;
@@ -108,26 +116,31 @@ void ExtractPatch(const Level& level, int x0, int y0, const Weights& w, Patch* p
   }
 }
 
+// The covariance sums (before FLT_SCALE) in OpenCV's order: per row, the pixels of whole 8-pixel
+// blocks into four float lanes (pixel k of each half-block into lane k), the rest into one
+// scalar sum; the lanes reduced as (l0 + l2) + (l1 + l3) and added to the scalar sum.
 void CovarianceSums(const Patch& p, float* a11, float* a12, float* a22) {
-  const int blocks = p.width / 8 * 8;
+  const int blocked = p.blocks * 8;
   float l11[4] = {0.f, 0.f, 0.f, 0.f}, l12[4] = {0.f, 0.f, 0.f, 0.f}, l22[4] = {0.f, 0.f, 0.f, 0.f};
   float s11 = 0.f, s12 = 0.f, s22 = 0.f;
   for (int y = 0; y < p.height; ++y) {
     const short* ix = p.ix + y * p.stride;
     const short* iy = p.iy + y * p.stride;
-    for (int x = 0; x < blocks; x += 4) {
+    for (int x = 0; x < blocked; x += 4) {
       for (int k = 0; k < 4; ++k) {
         // Products of values below 2^12 in magnitude: exact in float, as OpenCV's are.
-        const float fx = ix[x + k], fy = iy[x + k];
+        const int c = p.Col(x + k);
+        const float fx = ix[c], fy = iy[c];
         l22[k] = l22[k] + fy * fy;
         l12[k] = l12[k] + fx * fy;
         l11[k] = l11[k] + fx * fx;
       }
     }
-    for (int x = blocks; x < p.width; ++x) {
-      s11 += static_cast<float>(ix[x] * ix[x]);
-      s12 += static_cast<float>(ix[x] * iy[x]);
-      s22 += static_cast<float>(iy[x] * iy[x]);
+    for (int x = blocked; x < p.width; ++x) {
+      const int c = p.Col(x);
+      s11 += static_cast<float>(ix[c] * ix[c]);
+      s12 += static_cast<float>(ix[c] * iy[c]);
+      s22 += static_cast<float>(iy[c] * iy[c]);
     }
   }
   *a11 = s11 + ((l11[0] + l11[2]) + (l11[1] + l11[3]));
@@ -135,18 +148,20 @@ void CovarianceSums(const Patch& p, float* a11, float* a12, float* a22) {
   *a22 = s22 + ((l22[0] + l22[2]) + (l22[1] + l22[3]));
 }
 
-// J - I over the window at (x0, y0) of the next image, into p->diff.
+// J - I over the window at (x0, y0) of the next image, into p->diff (window column x at Col(x)).
 void Differences(const cv::Mat& next, int x0, int y0, const Weights& w, Patch* p) {
   const int step = static_cast<int>(next.step);
   for (int y = 0; y < p->height; ++y) {
     const uchar* src = next.ptr() + static_cast<std::ptrdiff_t>(y + y0) * step + x0;
     const short* iv = p->ival + y * p->stride;
     short* df = p->diff + y * p->stride;
+    for (int x = p->width; x < p->stride; ++x) df[x] = 0;
     for (int x = 0; x < p->width; ++x) {
       const int j = (src[x] * w.w00 + src[x + 1] * w.w01 + src[x + step] * w.w10 +
                      src[x + step + 1] * w.w11 + (1 << (kWBits - 5 - 1))) >>
                     (kWBits - 5);
-      df[x] = static_cast<short>(j - iv[x]);
+      const int c = p->Col(x);
+      df[c] = static_cast<short>(j - iv[c]);
     }
   }
 }
@@ -157,17 +172,21 @@ void Differences(const cv::Mat& next, int x0, int y0, const Weights& w, Patch* p
 // of the row into one scalar sum each; at the end the lanes of both halves added pairwise and the
 // x (y) lanes to the scalar sum.
 void OrderedMismatch(const Patch& p, float* b1, float* b2) {
-  const int blocks = p.width / 8 * 8;
+  const int blocked = p.blocks * 8;
   float q0[4] = {0.f, 0.f, 0.f, 0.f}, q1[4] = {0.f, 0.f, 0.f, 0.f};
   float s1 = 0.f, s2 = 0.f;
   for (int y = 0; y < p.height; ++y) {
     const short* d = p.diff + y * p.stride;
     const short* ix = p.ix + y * p.stride;
     const short* iy = p.iy + y * p.stride;
-    for (int x = 0; x < blocks; x += 8) {
-      const short* e = d + x;
-      const short* gx = ix + x;
-      const short* gy = iy + x;
+    for (int x = 0; x < blocked; x += 8) {
+      int e[8], gx[8], gy[8];
+      for (int k = 0; k < 8; ++k) {
+        const int c = p.Col(x + k);
+        e[k] = d[c];
+        gx[k] = ix[c];
+        gy[k] = iy[c];
+      }
       q0[0] += static_cast<float>(e[0] * gx[0] + e[4] * gx[4]);
       q0[1] += static_cast<float>(e[0] * gy[0] + e[4] * gy[4]);
       q0[2] += static_cast<float>(e[1] * gx[1] + e[5] * gx[5]);
@@ -177,9 +196,10 @@ void OrderedMismatch(const Patch& p, float* b1, float* b2) {
       q1[2] += static_cast<float>(e[3] * gx[3] + e[7] * gx[7]);
       q1[3] += static_cast<float>(e[3] * gy[3] + e[7] * gy[7]);
     }
-    for (int x = blocks; x < p.width; ++x) {
-      s1 += static_cast<float>(d[x] * ix[x]);
-      s2 += static_cast<float>(d[x] * iy[x]);
+    for (int x = blocked; x < p.width; ++x) {
+      const int c = p.Col(x);
+      s1 += static_cast<float>(d[c] * ix[c]);
+      s2 += static_cast<float>(d[c] * iy[c]);
     }
   }
   const float t0 = q0[0] + q1[0], t1 = q0[1] + q1[1], t2 = q0[2] + q1[2], t3 = q0[3] + q1[3];
@@ -203,7 +223,7 @@ float PatchError(const cv::Mat& next, int x0, int y0, const Weights& w, Patch* p
   } else {
     for (int y = 0; y < p->height; ++y) {
       const short* d = p->diff + y * p->stride;
-      for (int x = 0; x < p->width; ++x) sum += std::abs(static_cast<float>(d[x]));
+      for (int x = 0; x < p->width; ++x) sum += std::abs(static_cast<float>(d[p->Col(x)]));
     }
   }
   return sum * 1.f / static_cast<float>(32 * n);
@@ -265,8 +285,26 @@ FOEGROUND_AVX2_INLINE __m256i InterpolateDerivatives(const short* row, int dstep
   return _mm256_permute4x64_epi64(_mm256_shuffle_epi8(xy, split), 0xd8);
 }
 
-// ExtractPatch for windows up to 16 px wide (stride 16), the same values; the covariance sums
-// stay with CovarianceSums (they seldom stay below 2^24). Reads 17 pixels of each row.
+// The AVX2 layout's column order (Patch): a byte shuffle within each 128-bit half, which holds
+// one 8-pixel block; halves that are not whole blocks of the window keep their order.
+FOEGROUND_AVX2_INLINE __m256i BlockOrder(int blocks) {
+  const __m256i identity = _mm256_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 0,
+                                            1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m256i low = _mm256_setr_epi8(0, 1, 8, 9, 2, 3, 10, 11, 4, 5, 12, 13, 6, 7, 14, 15, 0, 1,
+                                       2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m256i both = _mm256_setr_epi8(0, 1, 8, 9, 2, 3, 10, 11, 4, 5, 12, 13, 6, 7, 14, 15, 0, 1,
+                                        8, 9, 2, 3, 10, 11, 4, 5, 12, 13, 6, 7, 14, 15);
+  return blocks == 0 ? identity : blocks == 1 ? low : both;
+}
+
+// 0xffff in the storage columns that hold window columns (0 .. width - 1 in every layout).
+FOEGROUND_AVX2_INLINE __m256i ValidColumns(int width) {
+  const __m256i index = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  return _mm256_cmpgt_epi16(_mm256_set1_epi16(static_cast<short>(width)), index);
+}
+
+// ExtractPatch for windows up to 16 px wide (stride 16), the same values in the AVX2 layout.
+// Reads 17 pixels of each row.
 FOEGROUND_AVX2 void ExtractPatchAvx2(const Level& level, int x0, int y0, const Weights& w,
                                      Patch* p) {
   const cv::Mat& img = *level.image;
@@ -274,18 +312,20 @@ FOEGROUND_AVX2 void ExtractPatchAvx2(const Level& level, int x0, int y0, const W
   const int step = static_cast<int>(img.step);
   const int dstep = static_cast<int>(der.step / der.elemSize1());
   const __m256i top = WeightPair(w.w00, w.w01), bottom = WeightPair(w.w10, w.w11);
-  alignas(32) short lanes[kFast];
-  for (int i = 0; i < kFast; ++i) lanes[i] = i < p->width ? -1 : 0;
-  const __m256i valid = _mm256_load_si256(reinterpret_cast<const __m256i*>(lanes));
+  const __m256i valid = ValidColumns(p->width);
+  const __m256i order = BlockOrder(p->blocks);
   for (int y = 0; y < p->height; ++y) {
     const uchar* src = img.ptr() + static_cast<std::ptrdiff_t>(y + y0) * step + x0;
     const short* d = der.ptr<short>() + static_cast<std::ptrdiff_t>(y + y0) * dstep + 2 * x0;
     const int o = y * kFast;
-    const __m256i iv = _mm256_and_si256(InterpolateRow(src, step, top, bottom), valid);
+    const __m256i iv =
+        _mm256_and_si256(_mm256_shuffle_epi8(InterpolateRow(src, step, top, bottom), order), valid);
     const __m256i first = InterpolateDerivatives(d, dstep, top, bottom);
     const __m256i second = InterpolateDerivatives(d + 16, dstep, top, bottom);
-    const __m256i gx = _mm256_and_si256(_mm256_permute2x128_si256(first, second, 0x20), valid);
-    const __m256i gy = _mm256_and_si256(_mm256_permute2x128_si256(first, second, 0x31), valid);
+    const __m256i gx = _mm256_and_si256(
+        _mm256_shuffle_epi8(_mm256_permute2x128_si256(first, second, 0x20), order), valid);
+    const __m256i gy = _mm256_and_si256(
+        _mm256_shuffle_epi8(_mm256_permute2x128_si256(first, second, 0x31), order), valid);
     _mm256_store_si256(reinterpret_cast<__m256i*>(p->ival + o), iv);
     _mm256_store_si256(reinterpret_cast<__m256i*>(p->ix + o), gx);
     _mm256_store_si256(reinterpret_cast<__m256i*>(p->iy + o), gy);
@@ -294,27 +334,89 @@ FOEGROUND_AVX2 void ExtractPatchAvx2(const Level& level, int x0, int y0, const W
   }
 }
 
-// J - I of the window at (x0, y0) into p->diff, zero beyond the width. Reads 17 pixels a row.
+// J - I of the window at (x0, y0) into p->diff (AVX2 layout), zero in the free columns. Reads 17
+// pixels a row.
 FOEGROUND_AVX2_INLINE void DifferencesAvx2(const cv::Mat& next, int x0, int y0, const Weights& w,
                                            Patch* p) {
   const int step = static_cast<int>(next.step);
   const __m256i top = WeightPair(w.w00, w.w01), bottom = WeightPair(w.w10, w.w11);
-  alignas(32) short lanes[kFast];
-  for (int i = 0; i < kFast; ++i) lanes[i] = i < p->width ? -1 : 0;
-  const __m256i valid = _mm256_load_si256(reinterpret_cast<const __m256i*>(lanes));
+  const __m256i valid = ValidColumns(p->width);
+  const __m256i order = BlockOrder(p->blocks);
   const uchar* row = next.ptr() + static_cast<std::ptrdiff_t>(y0) * step + x0;
   for (int y = 0; y < p->height; ++y, row += step) {
     const int o = y * kFast;
     const __m256i iv = _mm256_load_si256(reinterpret_cast<const __m256i*>(p->ival + o));
-    const __m256i df =
-        _mm256_and_si256(_mm256_sub_epi16(InterpolateRow(row, step, top, bottom), iv), valid);
-    _mm256_store_si256(reinterpret_cast<__m256i*>(p->diff + o), df);
+    const __m256i j = _mm256_shuffle_epi8(InterpolateRow(row, step, top, bottom), order);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(p->diff + o),
+                       _mm256_and_si256(_mm256_sub_epi16(j, iv), valid));
   }
 }
 
-// The mismatch vector with AVX2 (stride 16): the products summed in 32-bit lanes (exact: at most
-// 16 rows of pairs of |8160 x 4080|), with their magnitudes. Returns false, leaving p->diff
-// filled, when either magnitude sum reaches 2^24: then only OpenCV's order gives its result.
+// Sums of the eight 32-bit lanes of a pairwise multiply-add over the rows of the AVX2 layout:
+// lanes 0-3 are the pixel pairs (k, k + 4) of the first block, lanes 4-7 those of the second
+// block or the pairs of the rest of the row.
+struct LaneSums {
+  std::int64_t lane[8];
+};
+
+FOEGROUND_AVX2_INLINE LaneSums Lanes(__m256i v) {
+  alignas(32) int l[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(l), v);
+  LaneSums s;
+  for (int k = 0; k < 8; ++k) s.lane[k] = l[k];
+  return s;
+}
+
+// OpenCV's float sum of one quantity from its exact lane sums, where each of its accumulators
+// (float lane k: pixels k, k + 4 of every block; the scalar sum: the rest) stays below 2^24 in
+// magnitude (`bound`: the lane sums of the products' magnitudes): then each accumulator is exact,
+// and only the final additions round, as these do. `combine(l0, l1, l2, l3, rest)` makes OpenCV's
+// final additions from the accumulators. Returns false where an accumulator may have rounded.
+template <typename Combine>
+FOEGROUND_AVX2_INLINE bool ExactSum(const LaneSums& sum, const LaneSums& bound, int blocks,
+                                    Combine combine, float* result) {
+  std::int64_t acc[4] = {0, 0, 0, 0}, acc_bound[4] = {0, 0, 0, 0};
+  std::int64_t rest = 0, rest_bound = 0;
+  for (int k = 0; k < 4; ++k) {
+    if (blocks >= 1) {
+      acc[k] += sum.lane[k];
+      acc_bound[k] += bound.lane[k];
+    } else {
+      rest += sum.lane[k];
+      rest_bound += bound.lane[k];
+    }
+    if (blocks >= 2) {
+      acc[k] += sum.lane[k + 4];
+      acc_bound[k] += bound.lane[k + 4];
+    } else {
+      rest += sum.lane[k + 4];
+      rest_bound += bound.lane[k + 4];
+    }
+  }
+  if (rest_bound >= kExact) return false;
+  for (int k = 0; k < 4; ++k) {
+    if (acc_bound[k] >= kExact) return false;
+  }
+  *result =
+      combine(static_cast<float>(acc[0]), static_cast<float>(acc[1]), static_cast<float>(acc[2]),
+              static_cast<float>(acc[3]), static_cast<float>(rest));
+  return true;
+}
+
+// The mismatch vector's final additions (OrderedMismatch): lanes (0, 2) and (1, 3) of the two
+// halves, their sum added to the rest.
+FOEGROUND_AVX2_INLINE float MismatchCombine(float l0, float l1, float l2, float l3, float rest) {
+  return rest + ((l0 + l2) + (l1 + l3));
+}
+
+// The covariance sums' final additions (CovarianceSums): the same shape.
+FOEGROUND_AVX2_INLINE float CovarianceCombine(float l0, float l1, float l2, float l3, float rest) {
+  return rest + ((l0 + l2) + (l1 + l3));
+}
+
+// The mismatch vector with AVX2 (stride 16), summed in 32-bit lanes (exact: at most 16 rows of
+// pairs of |8160 x 4080|), with their magnitudes. Returns false, leaving p->diff filled, when an
+// accumulator of OpenCV's may have rounded: then only its order gives its result.
 FOEGROUND_AVX2 bool IntegerMismatch(const cv::Mat& next, int x0, int y0, const Weights& w, Patch* p,
                                     float* b1, float* b2) {
   DifferencesAvx2(next, x0, y0, w, p);
@@ -329,21 +431,27 @@ FOEGROUND_AVX2 bool IntegerMismatch(const cv::Mat& next, int x0, int y0, const W
     ax = _mm256_add_epi32(ax, _mm256_madd_epi16(dm, LoadShorts(p->abs_ix + o)));
     ay = _mm256_add_epi32(ay, _mm256_madd_epi16(dm, LoadShorts(p->abs_iy + o)));
   }
-  alignas(32) int lanes[4][8];
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[0]), sx);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[1]), sy);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[2]), ax);
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[3]), ay);
-  std::int64_t sum[4] = {0, 0, 0, 0};
-  for (int i = 0; i < 4; ++i) {
-    for (int k = 0; k < 8; ++k) sum[i] += lanes[i][k];
+  return ExactSum(Lanes(sx), Lanes(ax), p->blocks, MismatchCombine, b1) &&
+         ExactSum(Lanes(sy), Lanes(ay), p->blocks, MismatchCombine, b2);
+}
+
+// The covariance sums with AVX2 where OpenCV's accumulators stay exact; false otherwise.
+FOEGROUND_AVX2 bool IntegerCovariance(const Patch& p, float* a11, float* a12, float* a22) {
+  __m256i xx = _mm256_setzero_si256(), xy = _mm256_setzero_si256();
+  __m256i yy = _mm256_setzero_si256(), axy = _mm256_setzero_si256();
+  for (int y = 0; y < p.height; ++y) {
+    const int o = y * kFast;
+    const __m256i gx = LoadShorts(p.ix + o), gy = LoadShorts(p.iy + o);
+    xx = _mm256_add_epi32(xx, _mm256_madd_epi16(gx, gx));
+    yy = _mm256_add_epi32(yy, _mm256_madd_epi16(gy, gy));
+    xy = _mm256_add_epi32(xy, _mm256_madd_epi16(gx, gy));
+    axy = _mm256_add_epi32(axy,
+                           _mm256_madd_epi16(LoadShorts(p.abs_ix + o), LoadShorts(p.abs_iy + o)));
   }
-  if (sum[2] >= kExact || sum[3] >= kExact) return false;
-  // Every product and partial sum is an integer below 2^24 in magnitude: OpenCV's float sums,
-  // in any order, are exactly these.
-  *b1 = static_cast<float>(sum[0]);
-  *b2 = static_cast<float>(sum[1]);
-  return true;
+  const LaneSums sxx = Lanes(xx), syy = Lanes(yy);
+  return ExactSum(sxx, sxx, p.blocks, CovarianceCombine, a11) &&
+         ExactSum(Lanes(xy), Lanes(axy), p.blocks, CovarianceCombine, a12) &&
+         ExactSum(syy, syy, p.blocks, CovarianceCombine, a22);
 }
 
 // PatchError for windows up to 16 x 16 (exact integer sum, as in PatchError).
@@ -353,13 +461,12 @@ FOEGROUND_AVX2 float PatchErrorAvx2(const cv::Mat& next, int x0, int y0, const W
   __m256i s = _mm256_setzero_si256();
   const __m256i ones = _mm256_set1_epi16(1);
   for (int y = 0; y < p->height; ++y) {
-    const __m256i df = _mm256_load_si256(reinterpret_cast<const __m256i*>(p->diff + y * kFast));
+    const __m256i df = LoadShorts(p->diff + y * kFast);
     s = _mm256_add_epi32(s, _mm256_madd_epi16(_mm256_abs_epi16(df), ones));
   }
-  alignas(32) int lanes[8];
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), s);
+  const LaneSums l = Lanes(s);
   std::int64_t sum = 0;
-  for (int k = 0; k < 8; ++k) sum += lanes[k];
+  for (int k = 0; k < 8; ++k) sum += l.lane[k];
   return static_cast<float>(sum) * 1.f / static_cast<float>(32 * p->width * p->height);
 }
 
@@ -382,7 +489,8 @@ struct Config {
 void TrackPoint(const Config& cfg, const std::vector<Level>& prev, const std::vector<Level>& next,
                 const cv::Point2f& prev_point, cv::Point2f* next_point, unsigned char* status,
                 float* error, Patch* p, long long* integer_iterations,
-                long long* ordered_iterations) {
+                long long* ordered_iterations, long long* integer_covariances,
+                long long* ordered_covariances) {
   const cv::Size win = cfg.window;
   const cv::Point2f half_win((win.width - 1) * 0.5f, (win.height - 1) * 0.5f);
   *status = 1;
@@ -418,7 +526,12 @@ void TrackPoint(const Config& cfg, const std::vector<Level>& prev, const std::ve
     ExtractPatch(prev[level], ix0, iy0, wp, p);
 #endif
     float s11, s12, s22;
-    CovarianceSums(*p, &s11, &s12, &s22);
+    bool exact = false;
+#if FOEGROUND_LK_AVX2
+    if (fast_window) exact = IntegerCovariance(*p, &s11, &s12, &s22);
+#endif
+    if (!exact) CovarianceSums(*p, &s11, &s12, &s22);
+    ++*(exact ? integer_covariances : ordered_covariances);
     const float a11 = s11 * kFloatScale, a12 = s12 * kFloatScale, a22 = s22 * kFloatScale;
     float det = a11 * a22 - a12 * a12;
     const float min_eig = (a22 + a11 - std::sqrt((a11 - a22) * (a11 - a22) + 4.f * a12 * a12)) /
@@ -582,6 +695,16 @@ void TrackPyramidalLK(const std::vector<cv::Mat>& prev_pyramid,
     p.width = window.width;
     p.height = window.height;
     p.stride = stride;
+    p.blocks = window.width / 8;
+    int columns[kFast];
+    if (fast) {
+      // The AVX2 layout: within whole blocks, window column 8b + k at 8b + 2 (k % 4) + k / 4.
+      for (int c = 0; c < window.width; ++c) {
+        const int k = c % 8;
+        columns[c] = c < p.blocks * 8 ? c - k + 2 * (k % 4) + k / 4 : c;
+      }
+      p.col = columns;
+    }
     const int plane = stride * rows;
     p.ival = base;
     p.ix = base + plane;
@@ -590,13 +713,16 @@ void TrackPyramidalLK(const std::vector<cv::Mat>& prev_pyramid,
     p.abs_iy = base + 4 * plane;
     p.diff = base + 5 * plane;
     long long integer_iterations = 0, ordered_iterations = 0;
+    long long integer_covariances = 0, ordered_covariances = 0;
     for (int i = range.start; i < range.end; ++i) {
       TrackPoint(cfg, prev, next, prev_points[i], &(*next_points)[i], &(*status)[i],
                  error != nullptr ? &(*error)[i] : nullptr, &p, &integer_iterations,
-                 &ordered_iterations);
+                 &ordered_iterations, &integer_covariances, &ordered_covariances);
     }
     g_integer_iterations += integer_iterations;
     g_ordered_iterations += ordered_iterations;
+    g_integer_covariances += integer_covariances;
+    g_ordered_covariances += ordered_covariances;
   });
 }
 
@@ -604,12 +730,16 @@ PyramidalLKCounters GetPyramidalLKCounters() {
   PyramidalLKCounters c;
   c.integer_iterations = g_integer_iterations.load();
   c.ordered_iterations = g_ordered_iterations.load();
+  c.integer_covariances = g_integer_covariances.load();
+  c.ordered_covariances = g_ordered_covariances.load();
   return c;
 }
 
 void ResetPyramidalLKCounters() {
   g_integer_iterations = 0;
   g_ordered_iterations = 0;
+  g_integer_covariances = 0;
+  g_ordered_covariances = 0;
 }
 
 }  // namespace foeground

@@ -43,11 +43,13 @@ void TrackPyramidalLK(const std::vector<cv::Mat>& prev_pyramid,
                       std::vector<float>* error, cv::Size window, int max_level,
                       const cv::TermCriteria& criteria);
 
-// How the last TrackPyramidalLK calls on this thread summed (for tests and benchmarks): LK
-// iterations whose sums took the integer path, and those that took the exact float order.
+// How TrackPyramidalLK summed (for tests and benchmarks): LK iterations (mismatch vectors) and
+// patches (covariance sums) whose sums took the integer path, and those that took OpenCV's order.
 struct PyramidalLKCounters {
   long long integer_iterations = 0;
   long long ordered_iterations = 0;
+  long long integer_covariances = 0;
+  long long ordered_covariances = 0;
 };
 // Counters of all calls since the last ResetPyramidalLKCounters(), over all threads.
 PyramidalLKCounters GetPyramidalLKCounters();
