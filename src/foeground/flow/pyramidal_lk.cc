@@ -454,6 +454,106 @@ FOEGROUND_AVX2 bool IntegerCovariance(const Patch& p, float* a11, float* a12, fl
          ExactSum(syy, syy, p.blocks, CovarianceCombine, a22);
 }
 
+// The products of the 8 shorts in the low (high) 128-bit halves of a and b, in 32-bit integers
+// (exact), converted to float as OpenCV's (float)(int) converts them one by one.
+FOEGROUND_AVX2_INLINE __m256 HalfProducts(__m256i a, __m256i b, bool high) {
+  const __m128i ha = high ? _mm256_extracti128_si256(a, 1) : _mm256_castsi256_si128(a);
+  const __m128i hb = high ? _mm256_extracti128_si256(b, 1) : _mm256_castsi256_si128(b);
+  return _mm256_cvtepi32_ps(
+      _mm256_mullo_epi32(_mm256_cvtepi16_epi32(ha), _mm256_cvtepi16_epi32(hb)));
+}
+
+// OrderedMismatch for the AVX2 layout, the same sums: OpenCV's four float lanes as one vector
+// of the pairwise multiply-adds (the pairs it sums in integers), its scalar sums from products
+// computed eight at a time and added one by one.
+FOEGROUND_AVX2 void OrderedMismatchAvx2(const Patch& p, float* b1, float* b2) {
+  __m128 qx = _mm_setzero_ps(), qy = _mm_setzero_ps();
+  float s1 = 0.f, s2 = 0.f;
+  const int rest = p.width - 8 * p.blocks;  // the columns after the blocks, in natural order
+  const bool rest_high = p.blocks == 1;
+  alignas(32) float tx[8], ty[8];
+  for (int y = 0; y < p.height; ++y) {
+    const int o = y * kFast;
+    const __m256i df = LoadShorts(p.diff + o);
+    const __m256i gx = LoadShorts(p.ix + o), gy = LoadShorts(p.iy + o);
+    if (p.blocks >= 1) {
+      const __m256 fx = _mm256_cvtepi32_ps(_mm256_madd_epi16(df, gx));
+      const __m256 fy = _mm256_cvtepi32_ps(_mm256_madd_epi16(df, gy));
+      qx = _mm_add_ps(qx, _mm256_castps256_ps128(fx));
+      qy = _mm_add_ps(qy, _mm256_castps256_ps128(fy));
+      if (p.blocks == 2) {
+        qx = _mm_add_ps(qx, _mm256_extractf128_ps(fx, 1));
+        qy = _mm_add_ps(qy, _mm256_extractf128_ps(fy, 1));
+      }
+    }
+    if (rest > 0) {
+      _mm256_store_ps(tx, HalfProducts(df, gx, rest_high));
+      _mm256_store_ps(ty, HalfProducts(df, gy, rest_high));
+      for (int k = 0; k < rest; ++k) {
+        s1 += tx[k];
+        s2 += ty[k];
+      }
+    }
+  }
+  alignas(16) float lx[4], ly[4];
+  _mm_store_ps(lx, qx);
+  _mm_store_ps(ly, qy);
+  *b1 = MismatchCombine(lx[0], lx[1], lx[2], lx[3], s1);
+  *b2 = MismatchCombine(ly[0], ly[1], ly[2], ly[3], s2);
+}
+
+// CovarianceSums for the AVX2 layout, the same sums: each block's derivatives back in pixel
+// order, its first four and last four pixels' products added to OpenCV's four lanes in turn,
+// the rest one by one.
+FOEGROUND_AVX2 void OrderedCovarianceAvx2(const Patch& p, float* a11, float* a12, float* a22) {
+  // The inverse of BlockOrder's block shuffle.
+  const __m256i natural = _mm256_setr_epi8(0, 1, 4, 5, 8, 9, 12, 13, 2, 3, 6, 7, 10, 11, 14, 15, 0,
+                                           1, 4, 5, 8, 9, 12, 13, 2, 3, 6, 7, 10, 11, 14, 15);
+  __m128 q11 = _mm_setzero_ps(), q12 = _mm_setzero_ps(), q22 = _mm_setzero_ps();
+  float s11 = 0.f, s12 = 0.f, s22 = 0.f;
+  const int rest = p.width - 8 * p.blocks;
+  const bool rest_high = p.blocks == 1;
+  alignas(32) float t11[8], t12[8], t22[8];
+  for (int y = 0; y < p.height; ++y) {
+    const int o = y * kFast;
+    const __m256i gx = LoadShorts(p.ix + o), gy = LoadShorts(p.iy + o);
+    if (p.blocks >= 1) {
+      const __m256i nx = _mm256_shuffle_epi8(gx, natural), ny = _mm256_shuffle_epi8(gy, natural);
+      for (int b = 0; b < p.blocks; ++b) {
+        const __m256 fx = _mm256_cvtepi32_ps(_mm256_cvtepi16_epi32(
+            b == 0 ? _mm256_castsi256_si128(nx) : _mm256_extracti128_si256(nx, 1)));
+        const __m256 fy = _mm256_cvtepi32_ps(_mm256_cvtepi16_epi32(
+            b == 0 ? _mm256_castsi256_si128(ny) : _mm256_extracti128_si256(ny, 1)));
+        const __m256 xx = _mm256_mul_ps(fx, fx), xy = _mm256_mul_ps(fx, fy);
+        const __m256 yy = _mm256_mul_ps(fy, fy);
+        q22 = _mm_add_ps(q22, _mm256_castps256_ps128(yy));
+        q12 = _mm_add_ps(q12, _mm256_castps256_ps128(xy));
+        q11 = _mm_add_ps(q11, _mm256_castps256_ps128(xx));
+        q22 = _mm_add_ps(q22, _mm256_extractf128_ps(yy, 1));
+        q12 = _mm_add_ps(q12, _mm256_extractf128_ps(xy, 1));
+        q11 = _mm_add_ps(q11, _mm256_extractf128_ps(xx, 1));
+      }
+    }
+    if (rest > 0) {
+      _mm256_store_ps(t11, HalfProducts(gx, gx, rest_high));
+      _mm256_store_ps(t12, HalfProducts(gx, gy, rest_high));
+      _mm256_store_ps(t22, HalfProducts(gy, gy, rest_high));
+      for (int k = 0; k < rest; ++k) {
+        s11 += t11[k];
+        s12 += t12[k];
+        s22 += t22[k];
+      }
+    }
+  }
+  alignas(16) float l11[4], l12[4], l22[4];
+  _mm_store_ps(l11, q11);
+  _mm_store_ps(l12, q12);
+  _mm_store_ps(l22, q22);
+  *a11 = CovarianceCombine(l11[0], l11[1], l11[2], l11[3], s11);
+  *a12 = CovarianceCombine(l12[0], l12[1], l12[2], l12[3], s12);
+  *a22 = CovarianceCombine(l22[0], l22[1], l22[2], l22[3], s22);
+}
+
 // PatchError for windows up to 16 x 16 (exact integer sum, as in PatchError).
 FOEGROUND_AVX2 float PatchErrorAvx2(const cv::Mat& next, int x0, int y0, const Weights& w,
                                     Patch* p) {
@@ -528,9 +628,15 @@ void TrackPoint(const Config& cfg, const std::vector<Level>& prev, const std::ve
     float s11, s12, s22;
     bool exact = false;
 #if FOEGROUND_LK_AVX2
-    if (fast_window) exact = IntegerCovariance(*p, &s11, &s12, &s22);
+    if (fast_window) {
+      exact = IntegerCovariance(*p, &s11, &s12, &s22);
+      if (!exact) OrderedCovarianceAvx2(*p, &s11, &s12, &s22);
+    } else {
+      CovarianceSums(*p, &s11, &s12, &s22);
+    }
+#else
+    CovarianceSums(*p, &s11, &s12, &s22);
 #endif
-    if (!exact) CovarianceSums(*p, &s11, &s12, &s22);
     ++*(exact ? integer_covariances : ordered_covariances);
     const float a11 = s11 * kFloatScale, a12 = s12 * kFloatScale, a22 = s22 * kFloatScale;
     float det = a11 * a22 - a12 * a12;
@@ -556,7 +662,7 @@ void TrackPoint(const Config& cfg, const std::vector<Level>& prev, const std::ve
 #if FOEGROUND_LK_AVX2
       if (fast_window && jx + kFast + 1 <= img_j.cols + next[level].right_slack) {
         done = IntegerMismatch(img_j, jx, jy, wn, p, &b1, &b2);
-        if (!done) OrderedMismatch(*p, &b1, &b2);
+        if (!done) OrderedMismatchAvx2(*p, &b1, &b2);
         if (done) {
           ++*integer_iterations;
         } else {
