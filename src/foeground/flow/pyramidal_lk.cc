@@ -247,39 +247,45 @@ FOEGROUND_AVX2_INLINE __m256i Load16(const uchar* p) {
   return _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
 }
 
-// Bilinear intensities (1/32 units) of 16 pixels of an 8-bit row: reads 17 bytes of the row and
-// of the one below. unpack and pack both work within 128-bit halves, so the order comes back.
-FOEGROUND_AVX2_INLINE __m256i InterpolateRow(const uchar* row, int step, __m256i top,
-                                             __m256i bottom) {
+// A row's pixels paired with their right neighbours, as the multiply-adds take them: the
+// bilinear interpolation of row y is (row y pairs) x (w00, w01) + (row y + 1 pairs) x (w10, w11),
+// so each row's pairs serve twice, as the bottom of one output row and the top of the next.
+// unpack and pack both work within 128-bit halves, so the pixel order comes back intact.
+struct RowPairs {
+  __m256i lo, hi;
+};
+
+// 16 pixels of an 8-bit row (reads 17 bytes).
+FOEGROUND_AVX2_INLINE RowPairs IntensityPairs(const uchar* row) {
   const __m256i a = Load16(row), b = Load16(row + 1);
-  const __m256i c = Load16(row + step), d = Load16(row + step + 1);
-  const __m256i half = _mm256_set1_epi32(1 << (kWBits - 5 - 1));
-  __m256i lo = _mm256_add_epi32(_mm256_madd_epi16(_mm256_unpacklo_epi16(a, b), top),
-                                _mm256_madd_epi16(_mm256_unpacklo_epi16(c, d), bottom));
-  __m256i hi = _mm256_add_epi32(_mm256_madd_epi16(_mm256_unpackhi_epi16(a, b), top),
-                                _mm256_madd_epi16(_mm256_unpackhi_epi16(c, d), bottom));
-  lo = _mm256_srai_epi32(_mm256_add_epi32(lo, half), kWBits - 5);
-  hi = _mm256_srai_epi32(_mm256_add_epi32(hi, half), kWBits - 5);
+  return {_mm256_unpacklo_epi16(a, b), _mm256_unpackhi_epi16(a, b)};
+}
+
+// 8 pixels of an interleaved (x, y) derivative row (reads 9 pixels): (x_i, x_i+1) and
+// (y_i, y_i+1) pairs, so the results come out as x0 y0 x1 y1 | x4 y4 x5 y5 (lo) and
+// x2 y2 x3 y3 | x6 y6 x7 y7 (hi), and pack to x0 y0 ... x3 y3 | x4 y4 ... x7 y7.
+FOEGROUND_AVX2_INLINE RowPairs DerivativePairs(const short* row) {
+  const __m256i a = LoadShorts(row), b = LoadShorts(row + 2);
+  return {_mm256_unpacklo_epi16(a, b), _mm256_unpackhi_epi16(a, b)};
+}
+
+// The bilinear values of an output row from its top and bottom rows' pairs, descaled by kShift
+// bits with rounding, packed to 16 bits.
+template <int kShift>
+FOEGROUND_AVX2_INLINE __m256i Bilinear(const RowPairs& upper, const RowPairs& lower, __m256i top,
+                                       __m256i bottom) {
+  const __m256i half = _mm256_set1_epi32(1 << (kShift - 1));
+  __m256i lo =
+      _mm256_add_epi32(_mm256_madd_epi16(upper.lo, top), _mm256_madd_epi16(lower.lo, bottom));
+  __m256i hi =
+      _mm256_add_epi32(_mm256_madd_epi16(upper.hi, top), _mm256_madd_epi16(lower.hi, bottom));
+  lo = _mm256_srai_epi32(_mm256_add_epi32(lo, half), kShift);
+  hi = _mm256_srai_epi32(_mm256_add_epi32(hi, half), kShift);
   return _mm256_packs_epi32(lo, hi);
 }
 
-// Bilinear derivatives of 8 pixels of an interleaved (x, y) row: x in the low 128 bits, y in the
-// high. Reads 9 pixels of the row and of the one below (dstep: shorts per row).
-FOEGROUND_AVX2_INLINE __m256i InterpolateDerivatives(const short* row, int dstep, __m256i top,
-                                                     __m256i bottom) {
-  const __m256i a = LoadShorts(row), b = LoadShorts(row + 2);
-  const __m256i c = LoadShorts(row + dstep), d = LoadShorts(row + dstep + 2);
-  const __m256i half = _mm256_set1_epi32(1 << (kWBits - 1));
-  // (x_i, x_i+1), (y_i, y_i+1) pairs: the results come out as x0 y0 x1 y1 | x4 y4 x5 y5 (lo)
-  // and x2 y2 x3 y3 | x6 y6 x7 y7 (hi), and pack to x0 y0 ... x3 y3 | x4 y4 ... x7 y7.
-  __m256i lo = _mm256_add_epi32(_mm256_madd_epi16(_mm256_unpacklo_epi16(a, b), top),
-                                _mm256_madd_epi16(_mm256_unpacklo_epi16(c, d), bottom));
-  __m256i hi = _mm256_add_epi32(_mm256_madd_epi16(_mm256_unpackhi_epi16(a, b), top),
-                                _mm256_madd_epi16(_mm256_unpackhi_epi16(c, d), bottom));
-  lo = _mm256_srai_epi32(_mm256_add_epi32(lo, half), kWBits);
-  hi = _mm256_srai_epi32(_mm256_add_epi32(hi, half), kWBits);
-  const __m256i xy = _mm256_packs_epi32(lo, hi);
-  // x0..x3 y0..y3 | x4..x7 y4..y7, then x0..x7 | y0..y7.
+// Interleaved x0 y0 ... x3 y3 | x4 y4 ... x7 y7 to x0..x7 | y0..y7.
+FOEGROUND_AVX2_INLINE __m256i SplitXY(__m256i xy) {
   const __m256i split = _mm256_setr_epi8(0, 1, 4, 5, 8, 9, 12, 13, 2, 3, 6, 7, 10, 11, 14, 15, 0, 1,
                                          4, 5, 8, 9, 12, 13, 2, 3, 6, 7, 10, 11, 14, 15);
   return _mm256_permute4x64_epi64(_mm256_shuffle_epi8(xy, split), 0xd8);
@@ -314,14 +320,23 @@ FOEGROUND_AVX2 void ExtractPatchAvx2(const Level& level, int x0, int y0, const W
   const __m256i top = WeightPair(w.w00, w.w01), bottom = WeightPair(w.w10, w.w11);
   const __m256i valid = ValidColumns(p->width);
   const __m256i order = BlockOrder(p->blocks);
+  const uchar* src = img.ptr() + static_cast<std::ptrdiff_t>(y0) * step + x0;
+  const short* d = der.ptr<short>() + static_cast<std::ptrdiff_t>(y0) * dstep + 2 * x0;
+  RowPairs upper = IntensityPairs(src);
+  RowPairs upper_d0 = DerivativePairs(d), upper_d1 = DerivativePairs(d + 16);
   for (int y = 0; y < p->height; ++y) {
-    const uchar* src = img.ptr() + static_cast<std::ptrdiff_t>(y + y0) * step + x0;
-    const short* d = der.ptr<short>() + static_cast<std::ptrdiff_t>(y + y0) * dstep + 2 * x0;
+    src += step;
+    d += dstep;
+    const RowPairs lower = IntensityPairs(src);
+    const RowPairs lower_d0 = DerivativePairs(d), lower_d1 = DerivativePairs(d + 16);
     const int o = y * kFast;
-    const __m256i iv =
-        _mm256_and_si256(_mm256_shuffle_epi8(InterpolateRow(src, step, top, bottom), order), valid);
-    const __m256i first = InterpolateDerivatives(d, dstep, top, bottom);
-    const __m256i second = InterpolateDerivatives(d + 16, dstep, top, bottom);
+    const __m256i iv = _mm256_and_si256(
+        _mm256_shuffle_epi8(Bilinear<kWBits - 5>(upper, lower, top, bottom), order), valid);
+    const __m256i first = SplitXY(Bilinear<kWBits>(upper_d0, lower_d0, top, bottom));
+    const __m256i second = SplitXY(Bilinear<kWBits>(upper_d1, lower_d1, top, bottom));
+    upper = lower;
+    upper_d0 = lower_d0;
+    upper_d1 = lower_d1;
     const __m256i gx = _mm256_and_si256(
         _mm256_shuffle_epi8(_mm256_permute2x128_si256(first, second, 0x20), order), valid);
     const __m256i gy = _mm256_and_si256(
@@ -343,10 +358,14 @@ FOEGROUND_AVX2_INLINE void DifferencesAvx2(const cv::Mat& next, int x0, int y0, 
   const __m256i valid = ValidColumns(p->width);
   const __m256i order = BlockOrder(p->blocks);
   const uchar* row = next.ptr() + static_cast<std::ptrdiff_t>(y0) * step + x0;
-  for (int y = 0; y < p->height; ++y, row += step) {
+  RowPairs upper = IntensityPairs(row);
+  for (int y = 0; y < p->height; ++y) {
+    row += step;
+    const RowPairs lower = IntensityPairs(row);
     const int o = y * kFast;
     const __m256i iv = _mm256_load_si256(reinterpret_cast<const __m256i*>(p->ival + o));
-    const __m256i j = _mm256_shuffle_epi8(InterpolateRow(row, step, top, bottom), order);
+    const __m256i j = _mm256_shuffle_epi8(Bilinear<kWBits - 5>(upper, lower, top, bottom), order);
+    upper = lower;
     _mm256_store_si256(reinterpret_cast<__m256i*>(p->diff + o),
                        _mm256_and_si256(_mm256_sub_epi16(j, iv), valid));
   }
@@ -419,20 +438,60 @@ FOEGROUND_AVX2_INLINE float CovarianceCombine(float l0, float l1, float l2, floa
 // accumulator of OpenCV's may have rounded: then only its order gives its result.
 FOEGROUND_AVX2 bool IntegerMismatch(const cv::Mat& next, int x0, int y0, const Weights& w, Patch* p,
                                     float* b1, float* b2) {
-  DifferencesAvx2(next, x0, y0, w, p);
+  const int step = static_cast<int>(next.step);
+  const __m256i top = WeightPair(w.w00, w.w01), bottom = WeightPair(w.w10, w.w11);
+  const __m256i valid = ValidColumns(p->width);
+  const __m256i order = BlockOrder(p->blocks);
   __m256i sx = _mm256_setzero_si256(), sy = _mm256_setzero_si256();
   __m256i ax = _mm256_setzero_si256(), ay = _mm256_setzero_si256();
+  const uchar* row = next.ptr() + static_cast<std::ptrdiff_t>(y0) * step + x0;
+  RowPairs upper = IntensityPairs(row);
   for (int y = 0; y < p->height; ++y) {
+    row += step;
+    const RowPairs lower = IntensityPairs(row);
     const int o = y * kFast;
-    const __m256i df = LoadShorts(p->diff + o);
+    const __m256i j = _mm256_shuffle_epi8(Bilinear<kWBits - 5>(upper, lower, top, bottom), order);
+    upper = lower;
+    // The differences are kept for OrderedMismatchAvx2, should the sums not be exact.
+    const __m256i df = _mm256_and_si256(_mm256_sub_epi16(j, LoadShorts(p->ival + o)), valid);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(p->diff + o), df);
     const __m256i dm = _mm256_abs_epi16(df);
     sx = _mm256_add_epi32(sx, _mm256_madd_epi16(df, LoadShorts(p->ix + o)));
     sy = _mm256_add_epi32(sy, _mm256_madd_epi16(df, LoadShorts(p->iy + o)));
     ax = _mm256_add_epi32(ax, _mm256_madd_epi16(dm, LoadShorts(p->abs_ix + o)));
     ay = _mm256_add_epi32(ay, _mm256_madd_epi16(dm, LoadShorts(p->abs_iy + o)));
   }
-  return ExactSum(Lanes(sx), Lanes(ax), p->blocks, MismatchCombine, b1) &&
-         ExactSum(Lanes(sy), Lanes(ay), p->blocks, MismatchCombine, b2);
+  if (p->blocks != 1) {
+    return ExactSum(Lanes(sx), Lanes(ax), p->blocks, MismatchCombine, b1) &&
+           ExactSum(Lanes(sy), Lanes(ay), p->blocks, MismatchCombine, b2);
+  }
+  // One block (windows of 8 to 15 px), in registers: lanes 0-3 are OpenCV's float lanes, 4-7
+  // its scalar sum. Every lane's magnitude sum below 2^24 (so the four of the scalar sum add up
+  // without overflow), and theirs too.
+  const __m256i limit = _mm256_set1_epi32(static_cast<int>(kExact - 1));
+  if (!_mm256_testz_si256(
+          _mm256_or_si256(_mm256_cmpgt_epi32(ax, limit), _mm256_cmpgt_epi32(ay, limit)),
+          _mm256_set1_epi32(-1))) {
+    return false;
+  }
+  // Horizontal sums of the upper four lanes of (ax, ay, sx, sy).
+  const __m128i hx = _mm256_extracti128_si256(ax, 1), hy = _mm256_extracti128_si256(ay, 1);
+  const __m128i hsx = _mm256_extracti128_si256(sx, 1), hsy = _mm256_extracti128_si256(sy, 1);
+  // [x rest bound, y rest bound, x rest, y rest]
+  alignas(16) int r[4];
+  _mm_store_si128(reinterpret_cast<__m128i*>(r),
+                  _mm_hadd_epi32(_mm_hadd_epi32(hx, hy), _mm_hadd_epi32(hsx, hsy)));
+  if (r[0] >= kExact || r[1] >= kExact) return false;
+  // OpenCV's final additions: rest + ((l0 + l2) + (l1 + l3)).
+  const __m128 lx = _mm_cvtepi32_ps(_mm256_castsi256_si128(sx));
+  const __m128 ly = _mm_cvtepi32_ps(_mm256_castsi256_si128(sy));
+  const __m128 px = _mm_add_ps(lx, _mm_movehl_ps(lx, lx));  // l0 + l2, l1 + l3
+  const __m128 py = _mm_add_ps(ly, _mm_movehl_ps(ly, ly));
+  const float tx = _mm_cvtss_f32(_mm_add_ss(px, _mm_shuffle_ps(px, px, 1)));
+  const float ty = _mm_cvtss_f32(_mm_add_ss(py, _mm_shuffle_ps(py, py, 1)));
+  *b1 = static_cast<float>(r[2]) + tx;
+  *b2 = static_cast<float>(r[3]) + ty;
+  return true;
 }
 
 // The covariance sums with AVX2 where OpenCV's accumulators stay exact; false otherwise.
