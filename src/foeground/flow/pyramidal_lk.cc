@@ -645,6 +645,11 @@ struct Config {
 };
 
 // One point through all levels, as OpenCV's LKTrackerInvoker takes it through each in turn.
+// With an x86-64-v3 (AVX2) clone beside the baseline one, so that the AVX2 kernels can be inlined
+// into it; the same arithmetic in both (contraction is off: no multiply-add is fused).
+#if FOEGROUND_LK_AVX2 && defined(__linux__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
 void TrackPoint(const Config& cfg, const std::vector<Level>& prev, const std::vector<Level>& next,
                 const cv::Point2f& prev_point, cv::Point2f* next_point, unsigned char* status,
                 float* error, Patch* p, long long* integer_iterations,
