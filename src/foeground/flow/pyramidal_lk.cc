@@ -808,7 +808,7 @@ void TrackPyramidalLK(const std::vector<cv::Mat>& prev_pyramid,
                       const std::vector<cv::Point2f>& prev_points,
                       std::vector<cv::Point2f>* next_points, std::vector<unsigned char>* status,
                       std::vector<float>* error, cv::Size window, int max_level,
-                      const cv::TermCriteria& criteria) {
+                      const cv::TermCriteria& criteria, bool use_avx2) {
   if (window.width <= 2 || window.height <= 2) {
     throw std::invalid_argument("TrackPyramidalLK: window must be larger than 2 x 2");
   }
@@ -843,7 +843,9 @@ void TrackPyramidalLK(const std::vector<cv::Mat>& prev_pyramid,
                          : std::min(std::max(criteria.epsilon, 0.), 10.);
   cfg.epsilon = eps * eps;
 #if FOEGROUND_LK_AVX2
-  cfg.avx2 = HaveAvx2();
+  cfg.avx2 = use_avx2 && HaveAvx2();
+#else
+  (void)use_avx2;
 #endif
 
   const int n = static_cast<int>(prev_points.size());

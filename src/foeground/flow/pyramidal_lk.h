@@ -34,6 +34,9 @@ namespace foeground {
 // alone, so the thread count never changes a result. Without AVX2 (or a non-GCC compiler) every
 // sum takes the exact order: same results, slower.
 //
+// `use_avx2` = false takes the portable code even where AVX2 is available (for tests and
+// comparisons; the results are the same).
+//
 // Throws std::invalid_argument for pyramids without derivatives or of different shapes, a window
 // of 2 px or less, a negative max_level, or next_points of the wrong size.
 void TrackPyramidalLK(const std::vector<cv::Mat>& prev_pyramid,
@@ -41,7 +44,7 @@ void TrackPyramidalLK(const std::vector<cv::Mat>& prev_pyramid,
                       const std::vector<cv::Point2f>& prev_points,
                       std::vector<cv::Point2f>* next_points, std::vector<unsigned char>* status,
                       std::vector<float>* error, cv::Size window, int max_level,
-                      const cv::TermCriteria& criteria);
+                      const cv::TermCriteria& criteria, bool use_avx2 = true);
 
 // How TrackPyramidalLK summed (for tests and benchmarks): LK iterations (mismatch vectors) and
 // patches (covariance sums) whose sums took the integer path, and those that took OpenCV's order.

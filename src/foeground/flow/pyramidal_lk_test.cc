@@ -96,8 +96,12 @@ bool SameBits(float a, float b) { return std::memcmp(&a, &b, sizeof(float)) == 0
 
 // Positions, status and patch errors equal OpenCV's bit for bit, for windows that take the AVX2
 // path (7, 15, 16 px) and the generic one (21, 9 x 17), one to three levels, with and without
-// errors, and the iteration limits of the pipeline and OpenCV's defaults.
-TEST(TrackPyramidalLK, MatchesOpenCv) {
+// errors, and the iteration limits of the pipeline and OpenCV's defaults; with the AVX2 code and
+// with the portable code alone.
+class TrackPyramidalLKTest : public ::testing::TestWithParam<bool> {};
+
+TEST_P(TrackPyramidalLKTest, MatchesOpenCv) {
+  const bool use_avx2 = GetParam();
   long long compared = 0, tracked = 0;
   ResetPyramidalLKCounters();
   for (const Pair& pair : TestPairs()) {
@@ -128,7 +132,7 @@ TEST(TrackPyramidalLK, MatchesOpenCv) {
                                        cv::OPTFLOW_USE_INITIAL_FLOW);
             }
             TrackPyramidalLK(prev_pyr, next_pyr, points, &got, &got_status,
-                             with_error ? &got_error : nullptr, window, levels, criteria);
+                             with_error ? &got_error : nullptr, window, levels, criteria, use_avx2);
             ASSERT_EQ(got.size(), expected.size());
             ASSERT_EQ(got_status.size(), expected_status.size());
             int mismatches = 0;
@@ -157,14 +161,24 @@ TEST(TrackPyramidalLK, MatchesOpenCv) {
   EXPECT_GT(tracked, compared / 2);  // most points are tracked: the comparison means something
   const PyramidalLKCounters c = GetPyramidalLKCounters();
   EXPECT_GT(c.integer_iterations + c.ordered_iterations, 100000);
-  if (cv::checkHardwareSupport(CV_CPU_AVX2)) {
+  if (use_avx2 && cv::checkHardwareSupport(CV_CPU_AVX2)) {
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
     // Both ways of summing are exercised (the noise and board pairs need the ordered one).
     EXPECT_GT(c.integer_iterations, 10000);
     EXPECT_GT(c.ordered_iterations, 10000);
+    EXPECT_GT(c.integer_covariances, 1000);
+    EXPECT_GT(c.ordered_covariances, 1000);
 #endif
+  } else {
+    EXPECT_EQ(c.integer_iterations, 0);
+    EXPECT_EQ(c.integer_covariances, 0);
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Code, TrackPyramidalLKTest, ::testing::Values(true, false),
+                         [](const ::testing::TestParamInfo<bool>& info) {
+                           return info.param ? std::string("Avx2") : std::string("Portable");
+                         });
 
 TEST(TrackPyramidalLK, EmptyInputEmptiesOutputs) {
   const cv::Mat image = test_textures::SmoothTexture(cv::Size(64, 48), 2.0, 1);
