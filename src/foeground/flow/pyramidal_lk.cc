@@ -644,135 +644,228 @@ struct Config {
   bool avx2 = false;
 };
 
-// One point through all levels, as OpenCV's LKTrackerInvoker takes it through each in turn.
-// With an x86-64-v3 (AVX2) clone beside the baseline one, so that the AVX2 kernels can be inlined
-// into it; the same arithmetic in both (contraction is off: no multiply-add is fused).
+struct Counters {
+  long long integer_iterations = 0, ordered_iterations = 0;
+  long long integer_covariances = 0, ordered_covariances = 0;
+};
+
+#if defined(__GNUC__)
+#define FOEGROUND_LK_INLINE inline __attribute__((always_inline))
+#else
+#define FOEGROUND_LK_INLINE inline
+#endif
+
+// One point through all levels, as OpenCV's LKTrackerInvoker takes it through each in turn, one
+// step at a time (a level's set-up, or one iteration). Each iteration depends on the one before,
+// so one point alone keeps the core waiting on its chain of dependent operations; TrackRange
+// advances two points in alternation, whose steps are independent and overlap.
+class PointTrack {
+ public:
+  PointTrack(const Config& cfg, const std::vector<Level>& prev, const std::vector<Level>& next,
+             Patch* patch, Counters* counters)
+      : cfg_(cfg),
+        prev_(prev),
+        next_(next),
+        p_(patch),
+        counters_(counters),
+        half_win_((cfg.window.width - 1) * 0.5f, (cfg.window.height - 1) * 0.5f),
+        fast_window_(cfg.avx2 && patch->stride == kFast) {}
+
+  // Starts a point; false if it is already done (every level failed its set-up).
+  FOEGROUND_LK_INLINE bool Begin(const cv::Point2f& prev_point, cv::Point2f* next_point,
+                                 unsigned char* status, float* error) {
+    prev_point_ = prev_point;
+    next_point_ = next_point;
+    status_ = status;
+    error_ = error;
+    *status_ = 1;
+    next_pt_out_ = *next_point;
+    level_ = cfg_.max_level;
+    return SetUpLevel();
+  }
+
+  // One LK iteration, and at the level's end the next level's set-up; false when the point is
+  // done.
+  FOEGROUND_LK_INLINE bool Step() {
+    if (Iterate()) return true;
+    EndLevel();
+    --level_;
+    return SetUpLevel();
+  }
+
+ private:
+  // From level_ down: the set-up of each level until one has iterations to run. False when no
+  // level is left (the result is then written).
+  FOEGROUND_LK_INLINE bool SetUpLevel() {
+    const cv::Size win = cfg_.window;
+    for (; level_ >= 0; --level_) {
+      const cv::Mat& img_i = *prev_[level_].image;
+      const cv::Point2f scaled = prev_point_ * static_cast<float>(1. / (1 << level_));
+      next_pt_out_ = level_ == cfg_.max_level
+                         ? next_pt_out_ * static_cast<float>(1. / (1 << level_))
+                         : next_pt_out_ * 2.f;
+      const cv::Point2f prev_pt = scaled - half_win_;
+      const int ix0 = cvFloor(prev_pt.x), iy0 = cvFloor(prev_pt.y);
+      if (ix0 < -win.width || ix0 >= img_i.cols || iy0 < -win.height || iy0 >= img_i.rows) {
+        if (level_ == 0) {
+          *status_ = 0;
+          if (error_ != nullptr) *error_ = 0.f;
+        }
+        continue;
+      }
+      const Weights wp = BilinearWeights(prev_pt.x - ix0, prev_pt.y - iy0);
+#if FOEGROUND_LK_AVX2
+      // The vector loads read 17 pixels of a row from the window's left edge: within the
+      // pyramid's border unless the window hangs over the right edge of the bordered level.
+      if (fast_window_ && ix0 + kFast + 1 <= img_i.cols + prev_[level_].right_slack &&
+          ix0 + kFast + 1 <= img_i.cols + prev_[level_].deriv_right_slack) {
+        ExtractPatchAvx2(prev_[level_], ix0, iy0, wp, p_);
+      } else {
+        ExtractPatch(prev_[level_], ix0, iy0, wp, p_);
+      }
+#else
+      ExtractPatch(prev_[level_], ix0, iy0, wp, p_);
+#endif
+      float s11, s12, s22;
+      bool exact = false;
+#if FOEGROUND_LK_AVX2
+      if (fast_window_) {
+        exact = IntegerCovariance(*p_, &s11, &s12, &s22);
+        if (!exact) OrderedCovarianceAvx2(*p_, &s11, &s12, &s22);
+      } else {
+        CovarianceSums(*p_, &s11, &s12, &s22);
+      }
+#else
+      CovarianceSums(*p_, &s11, &s12, &s22);
+#endif
+      ++(exact ? counters_->integer_covariances : counters_->ordered_covariances);
+      a11_ = s11 * kFloatScale;
+      a12_ = s12 * kFloatScale;
+      a22_ = s22 * kFloatScale;
+      det_ = a11_ * a22_ - a12_ * a12_;
+      const float min_eig =
+          (a22_ + a11_ - std::sqrt((a11_ - a22_) * (a11_ - a22_) + 4.f * a12_ * a12_)) /
+          static_cast<float>(2 * win.width * win.height);
+      if (min_eig < cfg_.min_eigen || det_ < FLT_EPSILON) {
+        if (level_ == 0) *status_ = 0;
+        continue;
+      }
+      det_ = 1.f / det_;
+      next_pt_ = next_pt_out_ - half_win_;
+      j_ = 0;
+      if (cfg_.max_count > 0) return true;
+      EndLevel();
+    }
+    *next_point_ = next_pt_out_;
+    return false;
+  }
+
+  // Iteration j_ of this level; false when the level's iterations are over.
+  FOEGROUND_LK_INLINE bool Iterate() {
+    const cv::Size win = cfg_.window;
+    const cv::Mat& img_j = *next_[level_].image;
+    const int jx = cvFloor(next_pt_.x), jy = cvFloor(next_pt_.y);
+    if (jx < -win.width || jx >= img_j.cols || jy < -win.height || jy >= img_j.rows) {
+      if (level_ == 0) *status_ = 0;
+      return false;
+    }
+    const Weights wn = BilinearWeights(next_pt_.x - jx, next_pt_.y - jy);
+    float b1 = 0.f, b2 = 0.f;
+    bool done = false;
+#if FOEGROUND_LK_AVX2
+    if (fast_window_ && jx + kFast + 1 <= img_j.cols + next_[level_].right_slack) {
+      const bool exact = IntegerMismatch(img_j, jx, jy, wn, p_, &b1, &b2);
+      if (!exact) OrderedMismatchAvx2(*p_, &b1, &b2);
+      ++(exact ? counters_->integer_iterations : counters_->ordered_iterations);
+      done = true;
+    }
+#endif
+    if (!done) {
+      Differences(img_j, jx, jy, wn, p_);
+      OrderedMismatch(*p_, &b1, &b2);
+      ++counters_->ordered_iterations;
+    }
+    b1 *= kFloatScale;
+    b2 *= kFloatScale;
+    const cv::Point2f delta(static_cast<float>((a12_ * b2 - a22_ * b1) * det_),
+                            static_cast<float>((a12_ * b1 - a11_ * b2) * det_));
+    next_pt_ += delta;
+    next_pt_out_ = next_pt_ + half_win_;
+    if (delta.ddot(delta) <= cfg_.epsilon) return false;
+    if (j_ > 0 && std::abs(delta.x + prev_delta_.x) < 0.01 &&
+        std::abs(delta.y + prev_delta_.y) < 0.01) {
+      next_pt_out_ -= delta * 0.5f;
+      return false;
+    }
+    prev_delta_ = delta;
+    return ++j_ < cfg_.max_count;
+  }
+
+  // The patch error after level 0's iterations.
+  FOEGROUND_LK_INLINE void EndLevel() {
+    if (!*status_ || error_ == nullptr || level_ != 0) return;
+    const cv::Size win = cfg_.window;
+    const cv::Mat& img_j = *next_[level_].image;
+    const cv::Point2f q = next_pt_out_ - half_win_;
+    const int ex = cvFloor(q.x), ey = cvFloor(q.y);
+    if (ex < -win.width || ex >= img_j.cols || ey < -win.height || ey >= img_j.rows) {
+      *status_ = 0;
+      return;
+    }
+    const Weights we = BilinearWeights(q.x - ex, q.y - ey);
+#if FOEGROUND_LK_AVX2
+    if (fast_window_ && ex + kFast + 1 <= img_j.cols + next_[level_].right_slack) {
+      *error_ = PatchErrorAvx2(img_j, ex, ey, we, p_);
+      return;
+    }
+#endif
+    *error_ = PatchError(img_j, ex, ey, we, p_);
+  }
+
+  const Config& cfg_;
+  const std::vector<Level>& prev_;
+  const std::vector<Level>& next_;
+  Patch* p_;
+  Counters* counters_;
+  const cv::Point2f half_win_;
+  const bool fast_window_;
+  cv::Point2f prev_point_;
+  cv::Point2f* next_point_ = nullptr;
+  unsigned char* status_ = nullptr;
+  float* error_ = nullptr;
+  int level_ = 0, j_ = 0;
+  cv::Point2f next_pt_, next_pt_out_, prev_delta_;
+  float a11_ = 0.f, a12_ = 0.f, a22_ = 0.f, det_ = 0.f;
+};
+
+// Points [begin, end), two at a time in alternation (PointTrack). With an x86-64-v3 (AVX2) clone
+// beside the baseline one, so that the AVX2 kernels can be inlined into it; the same arithmetic
+// in both (contraction is off: no multiply-add is fused).
 #if FOEGROUND_LK_AVX2 && defined(__linux__)
 __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
-void TrackPoint(const Config& cfg, const std::vector<Level>& prev, const std::vector<Level>& next,
-                const cv::Point2f& prev_point, cv::Point2f* next_point, unsigned char* status,
-                float* error, Patch* p, long long* integer_iterations,
-                long long* ordered_iterations, long long* integer_covariances,
-                long long* ordered_covariances) {
-  const cv::Size win = cfg.window;
-  const cv::Point2f half_win((win.width - 1) * 0.5f, (win.height - 1) * 0.5f);
-  *status = 1;
-  cv::Point2f next_pt_out = *next_point;
-  for (int level = cfg.max_level; level >= 0; --level) {
-    const cv::Mat& img_i = *prev[level].image;
-    const cv::Mat& img_j = *next[level].image;
-    const cv::Point2f scaled = prev_point * static_cast<float>(1. / (1 << level));
-    next_pt_out = level == cfg.max_level ? next_pt_out * static_cast<float>(1. / (1 << level))
-                                         : next_pt_out * 2.f;
-
-    cv::Point2f prev_pt = scaled - half_win;
-    const int ix0 = cvFloor(prev_pt.x), iy0 = cvFloor(prev_pt.y);
-    if (ix0 < -win.width || ix0 >= img_i.cols || iy0 < -win.height || iy0 >= img_i.rows) {
-      if (level == 0) {
-        *status = 0;
-        if (error != nullptr) *error = 0.f;
+void TrackRange(const Config& cfg, const std::vector<Level>& prev, const std::vector<Level>& next,
+                const std::vector<cv::Point2f>& prev_points, std::vector<cv::Point2f>* next_points,
+                std::vector<unsigned char>* status, std::vector<float>* error, int begin,
+                int end, Patch* patch_a, Patch* patch_b, Counters* counters) {
+  PointTrack a(cfg, prev, next, patch_a, counters), b(cfg, prev, next, patch_b, counters);
+  int i = begin;
+  // Starts the next points on t until one needs steps; false when the range is used up.
+  const auto feed = [&](PointTrack& t) {
+    for (; i < end; ++i) {
+      if (t.Begin(prev_points[i], &(*next_points)[i], &(*status)[i],
+                  error != nullptr ? &(*error)[i] : nullptr)) {
+        ++i;
+        return true;
       }
-      continue;
     }
-    const Weights wp = BilinearWeights(prev_pt.x - ix0, prev_pt.y - iy0);
-    const bool fast_window = cfg.avx2 && p->stride == kFast;
-#if FOEGROUND_LK_AVX2
-    // The vector loads read 17 pixels of a row from the window's left edge: within the pyramid's
-    // border unless the window hangs over the right edge of the bordered level.
-    if (fast_window && ix0 + kFast + 1 <= img_i.cols + prev[level].right_slack &&
-        ix0 + kFast + 1 <= img_i.cols + prev[level].deriv_right_slack) {
-      ExtractPatchAvx2(prev[level], ix0, iy0, wp, p);
-    } else {
-      ExtractPatch(prev[level], ix0, iy0, wp, p);
-    }
-#else
-    ExtractPatch(prev[level], ix0, iy0, wp, p);
-#endif
-    float s11, s12, s22;
-    bool exact = false;
-#if FOEGROUND_LK_AVX2
-    if (fast_window) {
-      exact = IntegerCovariance(*p, &s11, &s12, &s22);
-      if (!exact) OrderedCovarianceAvx2(*p, &s11, &s12, &s22);
-    } else {
-      CovarianceSums(*p, &s11, &s12, &s22);
-    }
-#else
-    CovarianceSums(*p, &s11, &s12, &s22);
-#endif
-    ++*(exact ? integer_covariances : ordered_covariances);
-    const float a11 = s11 * kFloatScale, a12 = s12 * kFloatScale, a22 = s22 * kFloatScale;
-    float det = a11 * a22 - a12 * a12;
-    const float min_eig = (a22 + a11 - std::sqrt((a11 - a22) * (a11 - a22) + 4.f * a12 * a12)) /
-                          static_cast<float>(2 * win.width * win.height);
-    if (min_eig < cfg.min_eigen || det < FLT_EPSILON) {
-      if (level == 0) *status = 0;
-      continue;
-    }
-    det = 1.f / det;
-
-    cv::Point2f next_pt = next_pt_out - half_win;
-    cv::Point2f prev_delta;
-    for (int j = 0; j < cfg.max_count; ++j) {
-      const int jx = cvFloor(next_pt.x), jy = cvFloor(next_pt.y);
-      if (jx < -win.width || jx >= img_j.cols || jy < -win.height || jy >= img_j.rows) {
-        if (level == 0) *status = 0;
-        break;
-      }
-      const Weights wn = BilinearWeights(next_pt.x - jx, next_pt.y - jy);
-      float b1 = 0.f, b2 = 0.f;
-      bool done = false;
-#if FOEGROUND_LK_AVX2
-      if (fast_window && jx + kFast + 1 <= img_j.cols + next[level].right_slack) {
-        done = IntegerMismatch(img_j, jx, jy, wn, p, &b1, &b2);
-        if (!done) OrderedMismatchAvx2(*p, &b1, &b2);
-        if (done) {
-          ++*integer_iterations;
-        } else {
-          ++*ordered_iterations;
-        }
-        done = true;
-      }
-#endif
-      if (!done) {
-        Differences(img_j, jx, jy, wn, p);
-        OrderedMismatch(*p, &b1, &b2);
-        ++*ordered_iterations;
-      }
-      b1 *= kFloatScale;
-      b2 *= kFloatScale;
-      const cv::Point2f delta(static_cast<float>((a12 * b2 - a22 * b1) * det),
-                              static_cast<float>((a12 * b1 - a11 * b2) * det));
-      next_pt += delta;
-      next_pt_out = next_pt + half_win;
-      if (delta.ddot(delta) <= cfg.epsilon) break;
-      if (j > 0 && std::abs(delta.x + prev_delta.x) < 0.01 &&
-          std::abs(delta.y + prev_delta.y) < 0.01) {
-        next_pt_out -= delta * 0.5f;
-        break;
-      }
-      prev_delta = delta;
-    }
-
-    if (*status && error != nullptr && level == 0) {
-      const cv::Point2f q = next_pt_out - half_win;
-      const int ex = cvFloor(q.x), ey = cvFloor(q.y);
-      if (ex < -win.width || ex >= img_j.cols || ey < -win.height || ey >= img_j.rows) {
-        *status = 0;
-        continue;
-      }
-      const Weights we = BilinearWeights(q.x - ex, q.y - ey);
-#if FOEGROUND_LK_AVX2
-      if (fast_window && ex + kFast + 1 <= img_j.cols + next[level].right_slack) {
-        *error = PatchErrorAvx2(img_j, ex, ey, we, p);
-        continue;
-      }
-#endif
-      *error = PatchError(img_j, ex, ey, we, p);
-    }
+    return false;
+  };
+  bool a_live = feed(a), b_live = feed(b);
+  while (a_live || b_live) {
+    if (a_live && !a.Step()) a_live = feed(a);
+    if (b_live && !b.Step()) b_live = feed(b);
   }
-  *next_point = next_pt_out;
 }
 
 // The levels of a pyramid built with derivatives: image, derivative, image, ...
@@ -855,46 +948,47 @@ void TrackPyramidalLK(const std::vector<cv::Mat>& prev_pyramid,
   cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& range) {
     const int stride = fast ? kFast : window.width;
     const int rows = fast ? kFast : window.height;
-    // Six planes: intensities, derivatives, their magnitudes, differences.
-    alignas(32) short fixed[6 * kFast * kFast];
+    const int plane = stride * rows;
+    // Two patches (the two points in flight), six planes each: intensities, derivatives, their
+    // magnitudes, differences.
+    alignas(32) short fixed[2 * 6 * kFast * kFast];
     std::vector<short> heap;
     short* base = fixed;
     if (!fast) {
-      heap.resize(static_cast<size_t>(6) * stride * rows);
+      heap.resize(static_cast<size_t>(2) * 6 * plane);
       base = heap.data();
     }
-    Patch p;
-    p.width = window.width;
-    p.height = window.height;
-    p.stride = stride;
-    p.blocks = window.width / 8;
     int columns[kFast];
-    if (fast) {
-      // The AVX2 layout: within whole blocks, window column 8b + k at 8b + 2 (k % 4) + k / 4.
-      for (int c = 0; c < window.width; ++c) {
-        const int k = c % 8;
-        columns[c] = c < p.blocks * 8 ? c - k + 2 * (k % 4) + k / 4 : c;
+    Patch patches[2];
+    for (int k = 0; k < 2; ++k) {
+      Patch& p = patches[k];
+      p.width = window.width;
+      p.height = window.height;
+      p.stride = stride;
+      p.blocks = window.width / 8;
+      if (fast) {
+        // The AVX2 layout: within whole blocks, window column 8b + k at 8b + 2 (k % 4) + k / 4.
+        for (int c = 0; c < window.width; ++c) {
+          const int m = c % 8;
+          columns[c] = c < p.blocks * 8 ? c - m + 2 * (m % 4) + m / 4 : c;
+        }
+        p.col = columns;
       }
-      p.col = columns;
+      short* b = base + static_cast<size_t>(k) * 6 * plane;
+      p.ival = b;
+      p.ix = b + plane;
+      p.iy = b + 2 * plane;
+      p.abs_ix = b + 3 * plane;
+      p.abs_iy = b + 4 * plane;
+      p.diff = b + 5 * plane;
     }
-    const int plane = stride * rows;
-    p.ival = base;
-    p.ix = base + plane;
-    p.iy = base + 2 * plane;
-    p.abs_ix = base + 3 * plane;
-    p.abs_iy = base + 4 * plane;
-    p.diff = base + 5 * plane;
-    long long integer_iterations = 0, ordered_iterations = 0;
-    long long integer_covariances = 0, ordered_covariances = 0;
-    for (int i = range.start; i < range.end; ++i) {
-      TrackPoint(cfg, prev, next, prev_points[i], &(*next_points)[i], &(*status)[i],
-                 error != nullptr ? &(*error)[i] : nullptr, &p, &integer_iterations,
-                 &ordered_iterations, &integer_covariances, &ordered_covariances);
-    }
-    g_integer_iterations += integer_iterations;
-    g_ordered_iterations += ordered_iterations;
-    g_integer_covariances += integer_covariances;
-    g_ordered_covariances += ordered_covariances;
+    Counters counters;
+    TrackRange(cfg, prev, next, prev_points, next_points, status, error, range.start, range.end,
+               &patches[0], &patches[1], &counters);
+    g_integer_iterations += counters.integer_iterations;
+    g_ordered_iterations += counters.ordered_iterations;
+    g_integer_covariances += counters.integer_covariances;
+    g_ordered_covariances += counters.ordered_covariances;
   });
 }
 
