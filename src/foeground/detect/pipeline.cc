@@ -197,7 +197,7 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
   // 41.7 without).
   const bool lookahead =
       geometric_ && !next.empty() && next.depth() == CV_8U && next.size() == size_;
-  const bool concurrent = geometric_ && options_.concurrent_detection;
+  const bool concurrent = options_.concurrent_detection;
   if (!concurrent) tracker_.Replenish();
   // One helper task: the detection (when concurrent), then the lookahead's tracking (when
   // given a next frame). The promise tells when the detection is done, before the task is.

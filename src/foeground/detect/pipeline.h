@@ -44,15 +44,17 @@ struct PipelineOptions {
   // raised the mean mask F-measure from 0.487 to 0.527, 0.05 to 0.522 (and cost stop-and-go 0.1
   // when applied while stopped too).
   double moving_min_corner_ratio = 0.025;
-  // Geometric mode: the new features of a frame (FeatureTracker::Replenish) are detected on the
+  // Both modes: the new features of a frame (FeatureTracker::Replenish) are detected on the
   // pipeline's helper thread while the frame's vectors are classified, instead of before: they
   // have no vector until the next frame, so the results are the same either way (tested). With
-  // the lookahead the helper then goes on to the next frame's tracking. false = detect on the
-  // calling thread before classifying (as until session 28). Measured in session 28 (2 cores,
-  // AMD EPYC; docs/bench.md): `compare` on lead-vehicle 14.8 -> 12.9 ms a frame, `bench` on the
-  // shipped clip 53.5 -> 55.5 frames/s with dense masks, unchanged without. Paper mode always
-  // detects before classifying: its classification is too short to hide the detection behind,
-  // and the hand-over made it slower (compare 11.9 -> 12.2 ms, bench 66.3 -> 60.5 frames/s).
+  // the lookahead (geometric mode) the helper then goes on to the next frame's tracking.
+  // false = detect on the calling thread before classifying (as until session 28 in geometric
+  // mode, session 29 in paper mode). Measured (2 cores, AMD EPYC; docs/bench.md): geometric,
+  // session 28, `compare` on lead-vehicle 14.8 -> 12.9 ms a frame, `bench` on the shipped clip
+  // 53.5 -> 55.5 frames/s with dense masks, unchanged without; paper, session 30, `compare`
+  // (lead-vehicle, crossing) 6.2-6.5 -> 5.6-5.8 ms, `bench` 93.2-95.3 -> 95.6-99.6 frames/s. In
+  // session 28, with OpenCV's slower LK on the calling thread, paper mode had measured slower
+  // with it (compare 11.9 -> 12.2 ms, bench 66.3 -> 60.5 frames/s).
   bool concurrent_detection = true;
 
   void Check() const;
