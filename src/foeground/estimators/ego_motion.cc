@@ -51,6 +51,7 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
   // vectors, and the refinement runs again.
   for (int round = 0; round < 2 && m.foe && options.refinement_iterations > 0; ++round) {
     std::vector<int> idx;
+    idx.reserve(n);  // one allocation, not one per doubling
     for (int i = 0; i < n; ++i) {
       if (m.inlier[i]) idx.push_back(i);
     }

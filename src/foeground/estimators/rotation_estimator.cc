@@ -66,6 +66,8 @@ RotationEstimate EstimateRotation(const std::vector<Eigen::Vector3d>& b0,
   };
   std::mt19937 rng(options.seed);
   std::vector<int> best, cur;
+  best.reserve(n);  // both hold up to n indices: one allocation each, not one per doubling
+  cur.reserve(n);
   count(Eigen::Matrix3d::Identity(), &best);  // the no-rotation hypothesis competes too
   for (int it = 0; it < options.iterations; ++it) {
     const int i = static_cast<int>(rng() % n);
