@@ -76,10 +76,9 @@ struct Level {
 
 // --- The exact order: OpenCV's sums as its loops take them --------------------------------------
 
-// Extracts the patch at integer corner (x0, y0) with weights w and returns the covariance sums
-// (before FLT_SCALE): per row, the pixels of whole 8-pixel blocks into four float lanes (pixel
-// k of each half-block into lane k), the rest into one scalar sum; the lanes reduced as
-// (l0 + l2) + (l1 + l3) and added to the scalar sum.
+// Extracts the patch at integer corner (x0, y0) of the previous level with weights w: OpenCV's
+// fixed-point intensities and derivatives (its vector and scalar loops compute the same values),
+// each window column x stored at p->Col(x), the free columns zero.
 void ExtractPatch(const Level& level, int x0, int y0, const Weights& w, Patch* p) {
   const cv::Mat& img = *level.image;
   const cv::Mat& der = *level.deriv;

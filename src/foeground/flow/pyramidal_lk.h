@@ -14,15 +14,17 @@ namespace foeground {
 // Why: LK was 42-45 % of the CPU of a frame, and most of that in OpenCV's scalar loop over the
 // pixels of each window row that its 8-pixel vector loop leaves over (7 of 15 at the pipeline's
 // 15 px window). A 16 px window avoids that loop but changes every result (27-scene mask F
-// 0.8549 -> 0.8437). This keeps the 15 px results and the speed.
+// 0.8549 -> 0.8437). This keeps the 15 px results: 3.0 against OpenCV's 8.8 ms for 1500 points
+// on one thread (bench/pyramidal_lk_bench.cc).
 //
 // OpenCV computes in fixed point (bilinear weights of 1/2^14, intensities of 1/32, Scharr
 // derivatives) but sums the window's products in float, in the order its loops take: four vector
-// lanes over the first 8-pixel blocks of each row, one scalar sum over the rest. That order is
-// reproduced exactly where it matters. Where the sum of the products' magnitudes stays below 2^24,
-// every partial float sum is an exact integer, so any order gives the same result: then the sums
-// are taken as 32-bit integer sums with AVX2 (most iterations; the covariance sums, which seldom
-// qualify, always take the exact order).
+// lanes over the 8-pixel blocks of each row (pixels k and k + 4 into lane k), one scalar sum over
+// the rest, then fixed final additions. Where the products' magnitudes summed over one of those
+// accumulators stay below 2^24, each of its partial float sums is an exact integer, so its result
+// is the integer sum: then the sums are 32-bit integer sums with AVX2, and only the final
+// additions are made in float, as OpenCV makes them (75 % of the iterations and 56 % of the
+// covariance sums on the shipped clip). Elsewhere OpenCV's order is followed step by step.
 //
 // The pyramids are as cv::buildOpticalFlowPyramid(image, pyramid, window, levels, true) builds
 // them: 8-bit single-channel levels with their Scharr derivatives (CV_16SC2) and a border of the
