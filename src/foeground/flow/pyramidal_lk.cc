@@ -104,13 +104,11 @@ void ExtractPatch(const Level& level, int x0, int y0, const Weights& w, Patch* p
                                   q[dstep + 3] * w.w11 + (1 << (kWBits - 1))) >>
                                  kWBits);
     }
-    if (p->abs_ix != nullptr) {
-      short* ax = p->abs_ix + y * p->stride;
-      short* ay = p->abs_iy + y * p->stride;
-      for (int x = 0; x < p->stride; ++x) {
-        ax[x] = static_cast<short>(std::abs(ix[x]));
-        ay[x] = static_cast<short>(std::abs(iy[x]));
-      }
+    short* ax = p->abs_ix + y * p->stride;
+    short* ay = p->abs_iy + y * p->stride;
+    for (int x = 0; x < p->stride; ++x) {
+      ax[x] = static_cast<short>(std::abs(ix[x]));
+      ay[x] = static_cast<short>(std::abs(iy[x]));
     }
   }
 }
@@ -385,14 +383,21 @@ FOEGROUND_AVX2_INLINE LaneSums Lanes(__m256i v) {
   return s;
 }
 
+// OpenCV's final additions of one quantity, the same for the mismatch vector (OrderedMismatch:
+// its lanes x(0,4) + x(2,6) and x(1,5) + x(3,7), their sum added to the scalar sum) and the
+// covariance sums (CovarianceSums: (l0 + l2) + (l1 + l3) added to the scalar sum). l_k: OpenCV's
+// float lane k (pixels k, k + 4 of every block), rest: its scalar sum.
+FOEGROUND_AVX2_INLINE float FinalAdditions(float l0, float l1, float l2, float l3, float rest) {
+  return rest + ((l0 + l2) + (l1 + l3));
+}
+
 // OpenCV's float sum of one quantity from its exact lane sums, where each of its accumulators
 // (float lane k: pixels k, k + 4 of every block; the scalar sum: the rest) stays below 2^24 in
 // magnitude (`bound`: the lane sums of the products' magnitudes): then each accumulator is exact,
-// and only the final additions round, as these do. `combine(l0, l1, l2, l3, rest)` makes OpenCV's
-// final additions from the accumulators. Returns false where an accumulator may have rounded.
-template <typename Combine>
+// and only the final additions round, as these do. Returns false where an accumulator may have
+// rounded.
 FOEGROUND_AVX2_INLINE bool ExactSum(const LaneSums& sum, const LaneSums& bound, int blocks,
-                                    Combine combine, float* result) {
+                                    float* result) {
   std::int64_t acc[4] = {0, 0, 0, 0}, acc_bound[4] = {0, 0, 0, 0};
   std::int64_t rest = 0, rest_bound = 0;
   for (int k = 0; k < 4; ++k) {
@@ -415,21 +420,10 @@ FOEGROUND_AVX2_INLINE bool ExactSum(const LaneSums& sum, const LaneSums& bound, 
   for (int k = 0; k < 4; ++k) {
     if (acc_bound[k] >= kExact) return false;
   }
-  *result =
-      combine(static_cast<float>(acc[0]), static_cast<float>(acc[1]), static_cast<float>(acc[2]),
-              static_cast<float>(acc[3]), static_cast<float>(rest));
+  *result = FinalAdditions(static_cast<float>(acc[0]), static_cast<float>(acc[1]),
+                           static_cast<float>(acc[2]), static_cast<float>(acc[3]),
+                           static_cast<float>(rest));
   return true;
-}
-
-// The mismatch vector's final additions (OrderedMismatch): lanes (0, 2) and (1, 3) of the two
-// halves, their sum added to the rest.
-FOEGROUND_AVX2_INLINE float MismatchCombine(float l0, float l1, float l2, float l3, float rest) {
-  return rest + ((l0 + l2) + (l1 + l3));
-}
-
-// The covariance sums' final additions (CovarianceSums): the same shape.
-FOEGROUND_AVX2_INLINE float CovarianceCombine(float l0, float l1, float l2, float l3, float rest) {
-  return rest + ((l0 + l2) + (l1 + l3));
 }
 
 // The mismatch vector with AVX2 (stride 16), summed in 32-bit lanes (exact: at most 16 rows of
@@ -461,8 +455,8 @@ FOEGROUND_AVX2 bool IntegerMismatch(const cv::Mat& next, int x0, int y0, const W
     ay = _mm256_add_epi32(ay, _mm256_madd_epi16(dm, LoadShorts(p->abs_iy + o)));
   }
   if (p->blocks != 1) {
-    return ExactSum(Lanes(sx), Lanes(ax), p->blocks, MismatchCombine, b1) &&
-           ExactSum(Lanes(sy), Lanes(ay), p->blocks, MismatchCombine, b2);
+    return ExactSum(Lanes(sx), Lanes(ax), p->blocks, b1) &&
+           ExactSum(Lanes(sy), Lanes(ay), p->blocks, b2);
   }
   // One block (windows of 8 to 15 px), in registers: lanes 0-3 are OpenCV's float lanes, 4-7
   // its scalar sum. Every lane's magnitude sum below 2^24 (so the four of the scalar sum add up
@@ -507,9 +501,8 @@ FOEGROUND_AVX2 bool IntegerCovariance(const Patch& p, float* a11, float* a12, fl
                            _mm256_madd_epi16(LoadShorts(p.abs_ix + o), LoadShorts(p.abs_iy + o)));
   }
   const LaneSums sxx = Lanes(xx), syy = Lanes(yy);
-  return ExactSum(sxx, sxx, p.blocks, CovarianceCombine, a11) &&
-         ExactSum(Lanes(xy), Lanes(axy), p.blocks, CovarianceCombine, a12) &&
-         ExactSum(syy, syy, p.blocks, CovarianceCombine, a22);
+  return ExactSum(sxx, sxx, p.blocks, a11) && ExactSum(Lanes(xy), Lanes(axy), p.blocks, a12) &&
+         ExactSum(syy, syy, p.blocks, a22);
 }
 
 // The products of the 8 shorts in the low (high) 128-bit halves of a and b, in 32-bit integers
@@ -556,8 +549,8 @@ FOEGROUND_AVX2 void OrderedMismatchAvx2(const Patch& p, float* b1, float* b2) {
   alignas(16) float lx[4], ly[4];
   _mm_store_ps(lx, qx);
   _mm_store_ps(ly, qy);
-  *b1 = MismatchCombine(lx[0], lx[1], lx[2], lx[3], s1);
-  *b2 = MismatchCombine(ly[0], ly[1], ly[2], ly[3], s2);
+  *b1 = FinalAdditions(lx[0], lx[1], lx[2], lx[3], s1);
+  *b2 = FinalAdditions(ly[0], ly[1], ly[2], ly[3], s2);
 }
 
 // CovarianceSums for the AVX2 layout, the same sums: each block's derivatives back in pixel
@@ -607,9 +600,9 @@ FOEGROUND_AVX2 void OrderedCovarianceAvx2(const Patch& p, float* a11, float* a12
   _mm_store_ps(l11, q11);
   _mm_store_ps(l12, q12);
   _mm_store_ps(l22, q22);
-  *a11 = CovarianceCombine(l11[0], l11[1], l11[2], l11[3], s11);
-  *a12 = CovarianceCombine(l12[0], l12[1], l12[2], l12[3], s12);
-  *a22 = CovarianceCombine(l22[0], l22[1], l22[2], l22[3], s22);
+  *a11 = FinalAdditions(l11[0], l11[1], l11[2], l11[3], s11);
+  *a12 = FinalAdditions(l12[0], l12[1], l12[2], l12[3], s12);
+  *a22 = FinalAdditions(l22[0], l22[1], l22[2], l22[3], s22);
 }
 
 // PatchError for windows up to 16 x 16 (exact integer sum, as in PatchError).
