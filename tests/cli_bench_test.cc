@@ -23,9 +23,9 @@ using foeground::cli_test::CommandResult;
 using foeground::cli_test::RunCli;
 using foeground::cli_test::Slurp;
 
-const char* const kStages[] = {"decode",    "gray",          "tracking",
-                               "detection", "ego-motion",    "classification",
-                               "dense",     "masks/objects", "frame"};
+const char* const kStages[] = {"decode",        "gray",           "tracking",   "detection",
+                               "ego-motion",    "classification", "dense flow", "dense",
+                               "masks/objects", "frame"};
 
 TEST(CliBench, PrintsEveryStageAndWritesJson) {
   const fs::path json =
@@ -71,6 +71,8 @@ TEST(CliBench, PrintsEveryStageAndWritesJson) {
   }
   EXPECT_GT(run["stages"]["tracking"]["mean_ms"].get<double>(), 0.0);
   EXPECT_GT(run["stages"]["dense"]["mean_ms"].get<double>(), 0.0);
+  EXPECT_GT(run["stages"]["dense flow"]["mean_ms"].get<double>(), 0.0);
+  EXPECT_EQ(run.at("concurrent_dense"), true);
 }
 
 TEST(CliBench, PaperMode) {

@@ -24,6 +24,7 @@ struct BenchArgs {
   bool no_pipeline = false;
   bool no_lookahead = false;
   bool serial_detection = false;
+  bool serial_dense = false;
   std::string resize;
   std::string json;
 };
@@ -59,6 +60,7 @@ void Bench(BenchArgs& args) {
   o.pipeline_decode = !args.no_pipeline;
   o.lookahead = !args.no_lookahead;
   o.pipeline.concurrent_detection = !args.serial_detection;
+  o.pipeline.concurrent_dense = !args.serial_dense;
   if (!args.resize.empty()) {
     if (args.sweep) throw UsageError("--resize and --sweep exclude each other");
     o.resize = ParseSize(args.resize);
@@ -133,6 +135,9 @@ void RegisterBench(CLI::App& app) {
       "--serial-detection", args->serial_detection,
       "Detect each frame's new features before classifying it (default: on a helper thread "
       "while it is classified)");
+  cmd->add_flag("--serial-dense", args->serial_dense,
+                "Compute the dense flow inside the classification (default: on a helper thread "
+                "while the ego-motion is estimated)");
   cmd->add_flag("--sweep", args->sweep,
                 "Time vs max features (250..4000) and vs resolution (640x360..1920x1080)");
   cmd->add_option("--json", args->json, "Also write the figures as JSON (docs/bench.md)");

@@ -29,8 +29,8 @@ std::string SizeText(cv::Size size) {
 
 // Per-frame samples of every stage, in the order the tables print them.
 struct Samples {
-  std::vector<double> decode, wait, resize, gray, tracking, detection, ego, classification, dense,
-      masks, frame;
+  std::vector<double> decode, wait, resize, gray, tracking, detection, ego, classification,
+      dense_flow, dense, masks, frame;
 };
 
 StageStats Stats(const std::string& name, const std::vector<double>& ms) {
@@ -233,6 +233,9 @@ BenchResult RunBench(const BenchOptions& options) {
   // Pipeline::Process uses the next frame in geometric mode only.
   result.lookahead = options.lookahead && options.pipeline.mode == DetectionMode::kGeometric;
   result.concurrent_detection = options.pipeline.concurrent_detection;
+  result.concurrent_dense = options.pipeline.concurrent_dense &&
+                            options.pipeline.mode == DetectionMode::kGeometric &&
+                            options.pipeline.geometric.dense;
   // One decoded (and resized) frame with what reading it cost.
   struct Input {
     cv::Mat image;     // what the pipeline gets
@@ -300,6 +303,7 @@ BenchResult RunBench(const BenchOptions& options) {
     samples.detection.push_back(t.detection_ms);
     samples.ego.push_back(t.ego_motion_ms);
     samples.classification.push_back(t.classification_ms);
+    samples.dense_flow.push_back(t.dense_flow_ms);
     samples.dense.push_back(t.dense_ms);
     samples.masks.push_back(t.masks_ms);
     samples.frame.push_back(frame_ms);
@@ -318,6 +322,7 @@ BenchResult RunBench(const BenchOptions& options) {
   result.stages.push_back(Stats("detection", samples.detection));
   result.stages.push_back(Stats("ego-motion", samples.ego));
   result.stages.push_back(Stats("classification", samples.classification));
+  result.stages.push_back(Stats("dense flow", samples.dense_flow));
   result.stages.push_back(Stats("dense", samples.dense));
   result.stages.push_back(Stats("masks/objects", samples.masks));
   result.stages.push_back(Stats("frame", samples.frame));
@@ -385,7 +390,8 @@ std::string FormatBenchResult(const BenchResult& r) {
       << " with flow), OpenCV threads " << r.opencv_threads
       << (r.pipelined ? ", decoding on its own thread" : ", not pipelined")
       << (r.lookahead ? ", lookahead tracking" : "")
-      << (r.concurrent_detection ? ", concurrent detection" : "") << "\n";
+      << (r.concurrent_detection ? ", concurrent detection" : "")
+      << (r.concurrent_dense ? ", concurrent dense flow" : "") << "\n";
   out << Pad("stage", 16) << PadLeft("mean ms", 10) << PadLeft("p95 ms", 10) << "\n";
   for (const StageStats& s : r.stages) {
     out << Pad(s.name, 16) << PadLeft(Format("%.3f", s.mean_ms), 10)
@@ -460,6 +466,7 @@ nlohmann::json BenchResultToJson(const BenchResult& r) {
           {"pipelined", r.pipelined},
           {"lookahead", r.lookahead},
           {"concurrent_detection", r.concurrent_detection},
+          {"concurrent_dense", r.concurrent_dense},
           {"stages", stages},
           {"wall_s", r.wall_s},
           {"frames_per_s", r.frames_per_s},

@@ -71,6 +71,9 @@ struct BenchResult {
   // New features detected on the helper thread during classification
   // (PipelineOptions.concurrent_detection).
   bool concurrent_detection = false;
+  // Geometric mode with dense masks: the dense flow on the helper thread while the ego-motion
+  // is estimated (PipelineOptions.concurrent_dense).
+  bool concurrent_dense = false;
   // Per stage, over the classified frames, in order: decode (on the decoding thread when
   // pipelined), wait (pipelined only: the processing waiting for a decoded frame), resize (only
   // with a resize), gray, tracking, detection, ego-motion, classification, dense,

@@ -75,17 +75,20 @@ TEST(PipelineTimings, DoNotChangeResults) {
       EXPECT_EQ(a.objects.size(), b.objects.size());
       EXPECT_EQ(t.classified, i > 0);
       EXPECT_GT(t.total_ms, 0.0);
-      // The detection runs on the helper thread while the vectors are classified
-      // (PipelineOptions.concurrent_detection): the other stages add up, it overlaps them.
+      // The detection and the dense flow run on the helper thread while the vectors are
+      // classified (PipelineOptions.concurrent_detection, concurrent_dense): the other stages
+      // add up, they overlap them.
       const double stages = t.gray_ms + t.tracking_ms + t.ego_motion_ms + t.classification_ms +
                             t.dense_ms + t.masks_ms;
       EXPECT_LE(stages, t.total_ms * 1.0001);
       EXPECT_LE(t.detection_ms, t.total_ms * 1.0001);
+      EXPECT_LE(t.dense_flow_ms, t.total_ms * 1.0001);
       if (i > 0) {
         EXPECT_GT(t.tracking_ms, 0.0);
         EXPECT_GT(t.ego_motion_ms, 0.0);
         EXPECT_GT(t.masks_ms, 0.0);
         EXPECT_EQ(t.dense_ms > 0.0, mode == DetectionMode::kGeometric);
+        EXPECT_EQ(t.dense_flow_ms > 0.0, mode == DetectionMode::kGeometric);
       }
     }
   }
@@ -130,7 +133,7 @@ TEST_F(RunBenchTest, LoopsTheInputAndReportsEveryStage) {
   // Pipelined by default: decoding on its own thread, and the wait for it as a stage.
   EXPECT_TRUE(r.pipelined);
   EXPECT_EQ(names, (std::vector<std::string>{"decode", "wait", "gray", "tracking", "detection",
-                                             "ego-motion", "classification", "dense",
+                                             "ego-motion", "classification", "dense flow", "dense",
                                              "masks/objects", "frame"}));
   EXPECT_GT(r.frames_per_s, 0.0);
   EXPECT_GT(r.peak_rss_mb, 1.0);

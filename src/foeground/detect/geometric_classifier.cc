@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <iterator>
 #include <limits>
 #include <memory_resource>
@@ -270,8 +271,26 @@ struct GeometricClassifier::Impl {
   // Dense flow.
   cv::Ptr<cv::DISOpticalFlow> dis;
   cv::Size small_size;
-  cv::Mat prev_small, cur_small, flow, texture, zmap, moving_small, grown;
-  MinEigenScratch texture_scratch;  // texture's buffers (texture is a header on them)
+  // The image-only half of the dense stage for one frame pair (PrepareDense): both frames at
+  // the dense resolution, DIS flow between them, the first's texture (texture is a header on
+  // texture_scratch's buffers, which a swap of the struct moves along with it).
+  struct DenseInputs {
+    cv::Mat prev_small, cur_small, flow, texture;
+    MinEigenScratch texture_scratch;
+    const unsigned char* prev_data = nullptr;  // the pair it was made from (buffers, not pixels)
+    const unsigned char* cur_data = nullptr;
+    double ms = 0.0;  // what making it took
+  };
+  DenseInputs dense_in;    // the pair being classified; dense_in.flow seeds DIS's next call
+  DenseInputs dense_next;  // PrepareDense's, taken by the next Dense() of that pair
+  bool dense_next_ready = false;
+  double dense_flow_ms = 0.0;      // dense_in's making, for the report
+  bool dense_flow_inline = false;  // made by Dense() itself (not prepared ahead)
+  cv::Mat zmap, moving_small, grown;
+  // dense_in's parts (references to the member: a swap changes what they hold, not them).
+  cv::Mat& prev_small = dense_in.prev_small;
+  cv::Mat& flow = dense_in.flow;
+  cv::Mat& texture = dense_in.texture;
   // Per dense-grid pixel: its ideal (undistorted) full-resolution coordinate and the 2x2
   // Jacobian of the undistortion there (distorted flow -> ideal flow), row-major [a b c d].
   std::vector<Eigen::Vector2d> grid_ideal;
@@ -364,7 +383,8 @@ struct GeometricClassifier::Impl {
     scale_updates = scale_rejections = 0;
     prev_objects.clear();
     carry_frame = -2;
-    prev_small.release();
+    dense_in.prev_small.release();
+    dense_next_ready = false;
     last_plane.reset();
     last_foe.reset();
   }
@@ -878,7 +898,15 @@ struct GeometricClassifier::Impl {
 
   FrameResult Classify(int frame_index, const std::vector<FlowVector>& vectors,
                        const cv::Mat& prev_gray, const cv::Mat& gray, GeometricReport* report,
-                       const cv::Mat& image) {
+                       const cv::Mat& image, const std::function<void()>& await_prepared) {
+    // A PrepareDense running on another thread is waited for before the dense stage reads its
+    // work, and in any case before returning (nothing writes this classifier after that).
+    bool awaited = !await_prepared;
+    auto await = [&] {
+      if (awaited) return;
+      awaited = true;
+      await_prepared();
+    };
     Stopwatch watch;
     FrameResult r;
     r.frame_index = frame_index;
@@ -1194,10 +1222,17 @@ struct GeometricClassifier::Impl {
                               !unobservable && options.dense_support_flow_fraction > 0.0;
     rep.timings.masks_ms = watch.LapMs();
     // Dense first: the groups' bridges (cluster_bridge_factor) look at its texture map.
+    await();
+    rep.timings.masks_ms += watch.LapMs();  // the wait, if any
     const bool have_dense = options.dense && !gray.empty() && scored &&
                             Dense(prev_gray, gray, ego, background_H, flow_noise,
                                   plane ? &*plane : nullptr, step, sigma_foe);
     rep.timings.dense_ms = watch.LapMs();
+    if (have_dense) {
+      // Made here (inside dense_ms) or by PrepareDense on another thread.
+      rep.timings.dense_flow_ms = dense_flow_ms;
+      if (dense_flow_inline) rep.timings.dense_ms -= dense_flow_ms;
+    }
     FillTrackClusters(vectors, d, evidences, r.labels, !unobservable, collect_wide, p0,
                       scored && !ego.stationary ? ego.foe : std::nullopt, have_dense,
                       &rep.track_groups);
@@ -1277,6 +1312,7 @@ struct GeometricClassifier::Impl {
     if (carries) std::swap(carry_components, components);
     carry_frame = carries ? frame_index : -2;
     rep.timings.masks_ms += watch.LapMs();
+    await();
     return r;
   }
 
@@ -1747,16 +1783,12 @@ struct GeometricClassifier::Impl {
              const Eigen::Matrix3d& H, double flow_noise_px, const GroundPlane* plane, double step,
              double sigma_foe) {
     if (prev_gray.empty() || prev_gray.size() != size || gray.size() != size) return false;
-    cv::resize(prev_gray, prev_small, small_size, 0, 0, cv::INTER_AREA);
-    cv::resize(gray, cur_small, small_size, 0, 0, cv::INTER_AREA);
-    // Forward, t - 1 -> t: the per-pixel test sits at frame t - 1's pixels (its regions grow
-    // from the tracks' frame-t ends), while the tracks' groups sit at frame t's; a near car
-    // flowing 50 px per frame is 50 px apart in the two. Computed backward (t -> t - 1, at frame
-    // t's pixels, texture and intensities from frame t) the masks measured worse: 27 synthetic
-    // scenes 0.7876 -> 0.7803, bumpy seed 3 -0.037, overtake -0.012 to -0.022. The support
-    // rule and the colour cut, both at frame t, redraw the outline.
-    dis->calc(prev_small, cur_small, flow);
-    texture = CornerMinEigenVal(prev_small, cv::Rect(cv::Point(), small_size), 5, &texture_scratch);
+    dense_flow_inline = !(dense_next_ready && dense_next.prev_data == prev_gray.data &&
+                          dense_next.cur_data == gray.data);
+    if (dense_flow_inline) PrepareDense(prev_gray, gray);
+    dense_next_ready = false;
+    std::swap(dense_in, dense_next);
+    dense_flow_ms = dense_in.ms;
     zmap.create(small_size, CV_32F);
     const double sx = static_cast<double>(size.width) / small_size.width;
     const double sy = static_cast<double>(size.height) / small_size.height;
@@ -1794,6 +1826,34 @@ struct GeometricClassifier::Impl {
     cv::morphologyEx(moving_small, moving_small, cv::MORPH_OPEN, k3);
     cv::morphologyEx(moving_small, moving_small, cv::MORPH_CLOSE, k3);
     return true;
+  }
+
+  // The image-only half of Dense() into dense_next. Reads only the images, the options and
+  // dense_in.flow (DIS starts from the last flow Dense() used, as it did when Dense() ran DIS
+  // itself), so it may run on another thread while Classify runs up to its dense stage.
+  void PrepareDense(const cv::Mat& prev_gray, const cv::Mat& gray) {
+    dense_next_ready = false;
+    if (!options.dense || prev_gray.size() != size || gray.size() != size) return;
+    const Stopwatch watch;
+    DenseInputs& d = dense_next;
+    cv::resize(prev_gray, d.prev_small, small_size, 0, 0, cv::INTER_AREA);
+    cv::resize(gray, d.cur_small, small_size, 0, 0, cv::INTER_AREA);
+    // DIS refines a flow given to it of the right size and type: the last one used, copied so
+    // that a pair prepared and then not used leaves the sequence of flows unchanged.
+    dense_in.flow.copyTo(d.flow);
+    // Forward, t - 1 -> t: the per-pixel test sits at frame t - 1's pixels (its regions grow
+    // from the tracks' frame-t ends), while the tracks' groups sit at frame t's; a near car
+    // flowing 50 px per frame is 50 px apart in the two. Computed backward (t -> t - 1, at frame
+    // t's pixels, texture and intensities from frame t) the masks measured worse: 27 synthetic
+    // scenes 0.7876 -> 0.7803, bumpy seed 3 -0.037, overtake -0.012 to -0.022. The support
+    // rule and the colour cut, both at frame t, redraw the outline.
+    dis->calc(d.prev_small, d.cur_small, d.flow);
+    d.texture =
+        CornerMinEigenVal(d.prev_small, cv::Rect(cv::Point(), small_size), 5, &d.texture_scratch);
+    d.prev_data = prev_gray.data;
+    d.cur_data = gray.data;
+    d.ms = watch.ElapsedMs();
+    dense_next_ready = true;
   }
 
   // Where a box touches the road, its bottom centre, in camera coordinates (m); nullopt without
@@ -1885,8 +1945,13 @@ GeometricClassifier::~GeometricClassifier() = default;
 
 FrameResult GeometricClassifier::Classify(int frame_index, const std::vector<FlowVector>& vectors,
                                           const cv::Mat& prev_gray, const cv::Mat& gray,
-                                          GeometricReport* report, const cv::Mat& image) {
-  return impl_->Classify(frame_index, vectors, prev_gray, gray, report, image);
+                                          GeometricReport* report, const cv::Mat& image,
+                                          const std::function<void()>& await_prepared) {
+  return impl_->Classify(frame_index, vectors, prev_gray, gray, report, image, await_prepared);
+}
+
+void GeometricClassifier::PrepareDense(const cv::Mat& prev_gray, const cv::Mat& gray) {
+  impl_->PrepareDense(prev_gray, gray);
 }
 
 void GeometricClassifier::Reset() { impl_->Reset(); }

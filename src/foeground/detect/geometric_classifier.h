@@ -1,5 +1,6 @@
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -496,9 +497,25 @@ class GeometricClassifier {
   // frames (needed only for dense masks; may be empty to skip them). `image` is the current
   // frame in colour (8-bit BGR, gray's size) for the masks' appearance refinement
   // (refine_masks); empty or of another type, it uses gray.
+  // `await_prepared`: see PrepareDense.
   FrameResult Classify(int frame_index, const std::vector<FlowVector>& vectors,
                        const cv::Mat& prev_gray, const cv::Mat& gray,
-                       GeometricReport* report = nullptr, const cv::Mat& image = cv::Mat());
+                       GeometricReport* report = nullptr, const cv::Mat& image = cv::Mat(),
+                       const std::function<void()>& await_prepared = nullptr);
+
+  // The image-only half of the dense masks (both frames reduced to the dense resolution, DIS
+  // flow between them, the first's texture) for the pair the next Classify is given: the same
+  // prev_gray and gray buffers, unchanged. That Classify then skips the work; one given another
+  // pair does it itself. The results are the same either way (tested in pipeline_test).
+  // It depends on the images and, through the flow DIS starts from, on the last Classify: so
+  // Pipeline runs it on a helper thread while the ego-motion is estimated (1.5-2 ms a frame at
+  // the default downscale). Thread safety: it may run concurrently with the next Classify only
+  // if that Classify is given an `await_prepared` that returns once it has finished (or throws
+  // its exception); Classify calls it before its dense stage, and always before it returns (a
+  // Classify that throws first does not: its caller then waits for the other thread itself, as
+  // Pipeline does). Does nothing without options.dense or for images not of the classifier's
+  // size.
+  void PrepareDense(const cv::Mat& prev_gray, const cv::Mat& gray);
 
   // Forgets all temporal state (tracks, scale, objects).
   void Reset();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <functional>
 #include <future>
 #include <memory>
 #include <stdexcept>
@@ -198,6 +199,10 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
   const bool lookahead =
       geometric_ && !next.empty() && next.depth() == CV_8U && next.size() == size_;
   const bool concurrent = options_.concurrent_detection;
+  // Geometric mode's dense flow (GeometricClassifier::PrepareDense) on the helper too, first,
+  // while this thread estimates the ego-motion: it needs the two images alone.
+  const bool prepare =
+      geometric_ && have_previous_ && options_.concurrent_dense && options_.geometric.dense;
   if (!concurrent) tracker_.Replenish();
   // One helper task: the detection (when concurrent), then the lookahead's tracking (when
   // given a next frame). The promise tells when the detection is done, before the task is.
@@ -211,8 +216,23 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
     have_ahead_ = true;
     ahead_frame_ = next;
   }
-  if (concurrent || lookahead) {
-    helper_.Post([this, next, detected, lookahead] {
+  std::shared_ptr<std::promise<void>> prepared;
+  std::future<void> prepare_done;
+  if (prepare) {
+    prepared = std::make_shared<std::promise<void>>();
+    prepare_done = prepared->get_future();
+  }
+  if (concurrent || lookahead || prepare) {
+    helper_.Post([this, next, detected, prepared, lookahead] {
+      if (prepared) {
+        try {
+          geometric_->PrepareDense(prev_gray_, gray_);
+          prepared->set_value();
+        } catch (...) {
+          // Classify rethrows it on the calling thread.
+          prepared->set_exception(std::current_exception());
+        }
+      }
       if (detected) {
         try {
           tracker_.Replenish();
@@ -243,7 +263,10 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
     classifier = report.timings;
   } else {
     GeometricReport report;
-    result = geometric_->Classify(frame_index_, vectors, prev_gray_, gray_, &report, frame);
+    std::function<void()> await_prepared;
+    if (prepare) await_prepared = [&prepare_done] { prepare_done.get(); };
+    result = geometric_->Classify(frame_index_, vectors, prev_gray_, gray_, &report, frame,
+                                  await_prepared);
     classifier = report.timings;
     // Feedback to the tracker from the labels only (the track groups), so that dense masks on
     // or off give the same tracks and labels.
@@ -270,6 +293,7 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
     timings->detection_ms = tracker.detect_ms;
     timings->ego_motion_ms = classifier.ego_motion_ms;
     timings->classification_ms = classifier.classification_ms;
+    timings->dense_flow_ms = classifier.dense_flow_ms;
     timings->dense_ms = classifier.dense_ms;
     timings->masks_ms = classifier.masks_ms;
     timings->classified = have_previous_;

@@ -56,6 +56,12 @@ struct PipelineOptions {
   // session 28, with OpenCV's slower LK on the calling thread, paper mode had measured slower
   // with it (compare 11.9 -> 12.2 ms, bench 66.3 -> 60.5 frames/s).
   bool concurrent_detection = true;
+  // Geometric mode with dense masks: the image-only half of the dense stage (downscaling, DIS
+  // flow, texture; GeometricClassifier::PrepareDense) runs on the helper thread, before the
+  // detection, while the calling thread estimates the ego-motion; the rest of the dense stage
+  // waits for it. The results are the same either way (tested). false = all of it on the
+  // calling thread, inside the classification.
+  bool concurrent_dense = true;
 
   void Check() const;
 };

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <future>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -295,10 +297,10 @@ std::string Difference(const FrameResult& a, const FrameResult& b) {
   return "";
 }
 
-// The lookahead (Process with the next frame) and the concurrent detection, each alone and
-// together, give the results of frame-by-frame processing on one thread, byte for byte, in both
-// modes: also when the frame given as next is not the one that follows (its work is dropped),
-// when it cannot be processed (another size), and across a Reset().
+// The lookahead (Process with the next frame), the concurrent detection and the concurrent
+// dense flow, alone and together, give the results of frame-by-frame processing on one thread, byte
+// for byte, in both modes: also when the frame given as next is not the one that follows (its work
+// is dropped), when it cannot be processed (another size), and across a Reset().
 TEST(Pipeline, LookaheadGivesTheSameResults) {
   const synth::SynthSequence seq = SmallSequence("crossing", 24);
   std::vector<cv::Mat> frames;
@@ -311,8 +313,9 @@ TEST(Pipeline, LookaheadGivesTheSameResults) {
     Pipeline concurrent(seq.camera(), 1.5, 20.0, size, options);
     Pipeline ahead(seq.camera(), 1.5, 20.0, size, options);
     options.concurrent_detection = false;
-    Pipeline plain(seq.camera(), 1.5, 20.0, size, options);
     Pipeline ahead_serial(seq.camera(), 1.5, 20.0, size, options);
+    options.concurrent_dense = false;
+    Pipeline plain(seq.camera(), 1.5, 20.0, size, options);
     int moving = 0;
     for (int f = 0; f < seq.size(); ++f) {
       if (f == 15) {
@@ -337,6 +340,54 @@ TEST(Pipeline, LookaheadGivesTheSameResults) {
     }
     EXPECT_GT(moving, 50) << DetectionModeName(mode);  // the comparison covers labels in use
   }
+}
+
+// GeometricClassifier::PrepareDense: made ahead on another thread while Classify runs (with
+// the wait Classify is given), made for another pair of buffers (Classify then makes its own),
+// or not made at all, the results are the same, byte for byte; and Classify reports the dense
+// flow's time either way. DIS starts from the last flow used: a discarded pair that advanced it
+// changes the masks here (overtake; crossing and lead-vehicle at this size do not show it).
+TEST(GeometricClassifier, PreparedDenseFlowGivesTheSameResults) {
+  const synth::SynthSequence seq = SmallSequence("overtake", 12);
+  const Camera& camera = seq.camera();
+  const cv::Size size(camera.width, camera.height);
+  FeatureTracker tracker(FeatureTrackerOptions{});
+  GeometricClassifierOptions options;
+  GeometricClassifier plain(camera, 1.5, 20.0, size, options);
+  GeometricClassifier ahead(camera, 1.5, 20.0, size, options);
+  cv::Mat prev, gray;
+  int dense_frames = 0;
+  for (int f = 0; f < seq.size(); ++f) {
+    const cv::Mat image = seq.Render(f).image;
+    std::swap(prev, gray);
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+    const std::vector<FlowVector> vectors = tracker.Track(gray);
+    if (f == 0) continue;
+    GeometricReport ra, rb;
+    const FrameResult a = plain.Classify(f, vectors, prev, gray, &ra, image);
+    FrameResult b;
+    if (f % 2 == 1) {
+      // Prepared for copies of the pair: other buffers, discarded.
+      const cv::Mat prev_copy = prev.clone(), gray_copy = gray.clone();
+      ahead.PrepareDense(prev_copy, gray_copy);
+      b = ahead.Classify(f, vectors, prev, gray, &rb, image);
+    } else if (f == 8 || f == 10) {
+      b = ahead.Classify(f, vectors, prev, gray, &rb, image);  // not prepared
+    } else {
+      std::promise<void> done;
+      std::future<void> ready = done.get_future();
+      std::thread worker([&] {
+        ahead.PrepareDense(prev, gray);
+        done.set_value();
+      });
+      b = ahead.Classify(f, vectors, prev, gray, &rb, image, [&ready] { ready.get(); });
+      worker.join();
+    }
+    EXPECT_EQ(Difference(a, b), "") << "frame " << f;
+    EXPECT_EQ(ra.timings.dense_flow_ms > 0.0, rb.timings.dense_flow_ms > 0.0) << "frame " << f;
+    dense_frames += ra.timings.dense_flow_ms > 0.0;
+  }
+  EXPECT_GE(dense_frames, 8);  // the dense stage ran: the comparison covers it
 }
 
 TEST(Pipeline, RejectsBadAttentionOptions) {
