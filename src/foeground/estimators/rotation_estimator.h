@@ -37,6 +37,26 @@ RotationEstimate EstimateRotation(const std::vector<Eigen::Vector3d>& b0,
                                   const std::vector<Eigen::Vector3d>& b1,
                                   const RotationEstimatorOptions& options);
 
+// Bearing pairs (u0_i, u1_i) as a structure of arrays, for CountRotationInliers.
+struct BearingPairs {
+  std::vector<double> x0, y0, z0, x1, y1, z1;
+  // Copies u0, u1 (the same length; meant to be unit vectors).
+  void Assign(const std::vector<Eigen::Vector3d>& u0, const std::vector<Eigen::Vector3d>& u1);
+  int size() const { return static_cast<int>(x0.size()); }
+};
+
+// RANSAC's inlier count of a rotation: the i with (R u0_i) . u1_i >= cos_threshold, each
+// computed as Eigen 3.4 computes (R * u0[i]).dot(u1[i]) (rows 0 and 1 of the product left to
+// right, row 2 right to left, the dot product left to right, no fused multiply-add), so that the
+// decisions are Eigen's bit for bit (tested). Four pairs at a time with AVX2 where the CPU has it
+// (use_avx2), else one at a time.
+// need > 0: gives up once fewer than `need` inliers remain possible, and then returns a count
+// below `need` (not the full count): RANSAC wants to know only whether a hypothesis beats the
+// best so far. `inliers`, if given, receives the inliers' indices (ascending; need is then
+// ignored). Returns the count.
+int CountRotationInliers(const BearingPairs& pairs, const Eigen::Matrix3d& R, double cos_threshold,
+                         int need = 0, std::vector<int>* inliers = nullptr, bool use_avx2 = true);
+
 // Least-squares rotation (Kabsch / orthogonal Procrustes) with b1_i ~ R b0_i over `indices`.
 Eigen::Matrix3d KabschRotation(const std::vector<Eigen::Vector3d>& b0,
                                const std::vector<Eigen::Vector3d>& b1,

@@ -1,6 +1,8 @@
 #include "foeground/estimators/rotation_estimator.h"
 
+#include <cmath>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
@@ -44,6 +46,54 @@ TEST(RotationEstimator, TranslationLeavesParallaxUnexplained) {
   const RotationEstimate e = EstimateRotation(b0, b1, RotationEstimatorOptions());
   ASSERT_TRUE(e.success);
   EXPECT_LT(e.inlier_fraction, 0.5);
+}
+
+// CountRotationInliers decides as Eigen's (R * u0).dot(u1) >= threshold does, bit for bit, with
+// AVX2 and without: over random rotations (small, as between frames, and arbitrary) and
+// bearings with thresholds at the dot products' own values, where the last bit decides. Its
+// early stop returns a count below `need` exactly when the full count is below it.
+TEST(RotationEstimator, InlierCountIsEigensBitForBit) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::uniform_real_distribution<double> small(-0.05, 0.05);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int n = 1 + trial * 7 % 301;  // sizes that leave every remainder of the blocks
+    Eigen::Matrix3d R;
+    if (trial % 2 == 0) {
+      R = Eigen::AngleAxisd(small(rng), Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized())
+              .toRotationMatrix();
+    } else {
+      R = Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized().toRotationMatrix();
+    }
+    std::vector<Eigen::Vector3d> u0(n), u1(n);
+    for (int i = 0; i < n; ++i) {
+      u0[i] = Eigen::Vector3d(g(rng), g(rng), 1.0 + std::abs(g(rng))).normalized();
+      const Eigen::Vector3d jitter(small(rng) * 0.01, small(rng) * 0.01, 0.0);
+      u1[i] = (i % 3 == 0 ? Eigen::Vector3d(g(rng), g(rng), 1.0) : R * u0[i] + jitter).normalized();
+    }
+    BearingPairs pairs;
+    pairs.Assign(u0, u1);
+    // Thresholds: one pair's own dot product (ties decide), and its neighbours in the last bit.
+    const double d = (R * u0[n / 2]).dot(u1[n / 2]);
+    for (double thr : {d, std::nextafter(d, 2.0), std::nextafter(d, -2.0), std::cos(5e-4)}) {
+      std::vector<int> expected;
+      for (int i = 0; i < n; ++i) {
+        if ((R * u0[i]).dot(u1[i]) >= thr) expected.push_back(i);
+      }
+      const int e = static_cast<int>(expected.size());
+      for (bool avx2 : {true, false}) {
+        std::vector<int> got;
+        EXPECT_EQ(CountRotationInliers(pairs, R, thr, 0, &got, avx2), e) << trial;
+        EXPECT_EQ(got, expected) << "trial " << trial << " avx2 " << avx2;
+        EXPECT_EQ(CountRotationInliers(pairs, R, thr, 0, nullptr, avx2), e);
+        for (int need : {1, e, e + 1, n}) {
+          const int c = CountRotationInliers(pairs, R, thr, need, nullptr, avx2);
+          EXPECT_EQ(c >= need, e >= need) << "trial " << trial << " need " << need;
+          EXPECT_LE(c, e);
+        }
+      }
+    }
+  }
 }
 
 }  // namespace
