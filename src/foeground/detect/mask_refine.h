@@ -1,5 +1,6 @@
 #pragma once
 
+#include <exception>
 #include <opencv2/core.hpp>
 #include <vector>
 
@@ -62,15 +63,29 @@ struct MaskRefineOptions {
 };
 
 // Buffers reused from call to call.
-struct MaskRefineScratch {
+// One region's cut: its graph and buffers (regions are cut in parallel, each with its own).
+struct MaskRegionCut {
   MaxFlowGraph graph;
-  BoxedComponents components;
   cv::Mat box_image, box_padded, box_region, box_fixed;
   std::vector<int> box_bins;
-  std::vector<cv::Rect> boxes;
   std::vector<double> fg_hist, bg_hist, smooth;
   std::vector<float> cost_fg, cost_bg, d2_right, d2_down;
-  std::vector<unsigned char> box_cut;
+  std::vector<unsigned char> box_cut;  // the result: 1 = foreground, at the cut's resolution
+};
+
+struct MaskRefineScratch {
+  BoxedComponents components;
+  std::vector<cv::Rect> boxes;
+  struct Region {
+    int label;     // in components
+    cv::Rect box;  // the box it is cut in
+    int factor;    // the reduction
+  };
+  std::vector<Region> regions;      // the regions to cut, in label order
+  std::vector<MaskRegionCut> cuts;  // per region (grows to the most regions seen)
+  std::vector<int> order;           // the regions, largest cut first
+  std::vector<std::exception_ptr> errors;
+  std::vector<unsigned char> written;  // per region: whether it has a cut to OR in
 };
 
 // What one call did, per region it re-cut (in label order; regions under min_region_px are
@@ -85,7 +100,9 @@ struct MaskRefineReport {
 // `foreground_seeds` (moving tracks) inside a region are fixed foreground of that region;
 // `background_seeds` (static tracks) are fixed background. Pixels no region's box reaches stay
 // background. `report`, if given, is filled as above. Throws std::invalid_argument on
-// mismatched sizes or types.
+// mismatched sizes or types. The regions are cut in parallel (cv::parallel_for_, OpenCV's
+// worker threads), each with buffers of its own in `scratch`: the same mask as one after the
+// other (tested).
 void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& foreground_seeds,
                             const std::vector<cv::Point>& background_seeds,
                             const MaskRefineOptions& options, MaskRefineScratch* scratch,

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <stdexcept>
@@ -242,6 +244,61 @@ TEST(RefineMaskByAppearance, ReducedCutIsOffByLessThanOneBlockOnEverySide) {
         << "object at " << corner << ", box " << box << ", factor " << factor;
     EXPECT_GT(cv::countNonZero(mask & s.object), 0.95 * object.area());
   }
+}
+
+// Regions are cut in parallel, each into buffers of its own: the result is the OR of each
+// region refined alone (with a frame budget that no box reaches, so that each box's reduction is
+// its own either way), also where two regions' boxes overlap, and the same on every call.
+TEST(RefineMaskByAppearance, RegionsCutInParallelGiveEachRegionsOwnCut) {
+  const cv::Size size(480, 240);
+  Scene s = MakeScene(size, kCar, {40, 40, 200}, {230, 200, 160}, {90, 90, 90}, 3);
+  const std::vector<cv::Rect> cars = {
+      kCar, {200, 112, 50, 34}, {330, 100, 110, 70}, {20, 120, 24, 16}};
+  const std::vector<cv::Scalar> colours = {
+      {40, 40, 200}, {30, 160, 30}, {200, 60, 60}, {20, 20, 20}};
+  cv::Mat mask = cv::Mat::zeros(size, CV_8UC1);
+  std::vector<cv::Mat> alone;
+  for (size_t k = 0; k < cars.size(); ++k) {
+    s.image(cars[k]).setTo(colours[k]);
+    // Each region bleeds upwards into the sky, as BledMask's wedge.
+    const cv::Rect bled(cars[k].x, cars[k].y - cars[k].height / 2, cars[k].width,
+                        cars[k].height * 3 / 2);
+    cv::Mat one = cv::Mat::zeros(size, CV_8UC1);
+    one(bled).setTo(255);
+    mask |= one;
+    alone.push_back(one);
+  }
+  MaskRefineOptions options;
+  options.max_box_px = 2000;  // the larger boxes are cut reduced
+  options.max_frame_px = 1000000;
+  MaskRefineScratch scratch;
+  cv::Mat expected = cv::Mat::zeros(size, CV_8UC1);
+  for (cv::Mat& one : alone) {
+    RefineMaskByAppearance(s.image, {}, {}, options, &scratch, &one);
+    expected |= one;
+  }
+  MaskRefineReport report;
+  for (int call = 0; call < 5; ++call) {
+    cv::Mat all = mask.clone();
+    RefineMaskByAppearance(s.image, {}, {}, options, &scratch, &all, &report);
+    ASSERT_EQ(report.boxes.size(), cars.size());
+    EXPECT_EQ(Errors(all, expected), 0) << "call " << call;
+  }
+  // The comparison covers reduced and full-resolution cuts, and boxes that overlap.
+  EXPECT_NE(std::count(report.factors.begin(), report.factors.end(), 1), 0);
+  EXPECT_NE(
+      std::count_if(report.factors.begin(), report.factors.end(), [](int f) { return f > 1; }), 0);
+  bool overlap = false;
+  for (size_t a = 0; a < report.boxes.size(); ++a) {
+    for (size_t b = a + 1; b < report.boxes.size(); ++b) {
+      overlap = overlap || !(report.boxes[a] & report.boxes[b]).empty();
+    }
+  }
+  EXPECT_TRUE(overlap);
+  // And the cut did its work: the sky above every car is gone.
+  cv::Mat objects = cv::Mat::zeros(size, CV_8UC1);
+  for (const cv::Rect& c : cars) objects(c).setTo(255);
+  EXPECT_LT(Errors(expected, objects), Errors(mask, objects) / 4);
 }
 
 TEST(RefineMaskByAppearance, KeepsSmallRegionsAndEmptyMasks) {
