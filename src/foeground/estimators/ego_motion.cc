@@ -39,6 +39,19 @@ Eigen::Vector2d Derotate(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
   return q.head<2>() / q.z();
 }
 
+namespace {
+
+// RefineJointly's residuals at one parameter vector, with their two parts: the de-rotated
+// flows (which depend on the rotation only) and the radial directions and floored lengths
+// (the FOE only).
+struct RefinementEval {
+  std::vector<Eigen::Vector2d> d, radial;
+  std::vector<double> length;
+  Eigen::VectorXd r;
+};
+
+}  // namespace
+
 // Joint Levenberg-Marquardt refinement of rotation and FOE from m->R, m->foe and m->inlier
 // (see the header), with one re-selection of inliers over all vectors.
 void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
@@ -49,6 +62,9 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
   // Two rounds: the essential matrix's inlier set is biased toward its own (coupled) solution,
   // so after the first round inliers are re-selected by the refined geometric residual over all
   // vectors, and the refinement runs again.
+  using Eval = RefinementEval;
+  Eval evals[3];  // the current parameters, a step tried, a Jacobian column's perturbation
+  std::vector<Eigen::Vector3d> bearing;  // K^-1 p1 of the inliers
   for (int round = 0; round < 2 && m.foe && options.refinement_iterations > 0; ++round) {
     std::vector<int> idx;
     idx.reserve(n);  // one allocation, not one per doubling
@@ -59,27 +75,60 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
     Eigen::Matrix<double, 5, 1> x;
     x << 0, 0, 0, m.foe->x(), m.foe->y();  // rotation increment (axis-angle) on top of R, FOE
     const Eigen::Matrix3d R0 = m.R;
-    auto residuals = [&](const Eigen::Matrix<double, 5, 1>& v, Eigen::VectorXd* r) {
+    // The residuals split into a part of the rotation alone (the de-rotated flow d) and one of
+    // the FOE alone (the radial direction and its floored length): the numerical Jacobian's
+    // rotation columns reuse the FOE part of x, its FOE columns the rotation part, and the
+    // bearings K^-1 p1 are made once. The same arithmetic as evaluating everything every time,
+    // so the same values, bit for bit.
+    const size_t num = idx.size();
+    bearing.resize(num);
+    for (size_t k = 0; k < num; ++k) bearing[k] = K_inv * p1[idx[k]].homogeneous();
+    auto rotation_of = [&](const Eigen::Matrix<double, 5, 1>& v) {
       const Eigen::Vector3d w = v.head<3>();
       const double angle = w.norm();
       const Eigen::Matrix3d dR = angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix()
                                            : Eigen::Matrix3d::Identity();
-      const Eigen::Matrix3d R = dR * R0;
-      const Eigen::Vector2d foe = v.tail<2>();
-      r->resize(static_cast<Eigen::Index>(idx.size()));
-      for (size_t k = 0; k < idx.size(); ++k) {
-        const int i = idx[k];
-        const Eigen::Vector2d d = Derotate(K, K_inv, R, p1[i]) - p0[i];
-        const Eigen::Vector2d radial = p0[i] - foe;
-        // Distance of the de-rotated end from the line through p0 and the FOE; the floor keeps
-        // points next to the FOE, whose radial direction is undefined, from dominating.
-        (*r)(static_cast<Eigen::Index>(k)) =
-            (radial.x() * d.y() - radial.y() * d.x()) / std::max(radial.norm(), 20.0);
+      return Eigen::Matrix3d(dR * R0);
+    };
+    // The de-rotated flow (as Derotate(K, K_inv, R, p1) - p0).
+    auto rotation_part = [&](const Eigen::Matrix3d& R, std::vector<Eigen::Vector2d>* d) {
+      d->resize(num);
+      for (size_t k = 0; k < num; ++k) {
+        const Eigen::Vector3d q = K * (R.transpose() * bearing[k]);
+        (*d)[k] = q.head<2>() / q.z() - p0[idx[k]];
       }
     };
+    auto foe_part = [&](const Eigen::Vector2d& foe, std::vector<Eigen::Vector2d>* radial,
+                        std::vector<double>* length) {
+      radial->resize(num);
+      length->resize(num);
+      for (size_t k = 0; k < num; ++k) {
+        (*radial)[k] = p0[idx[k]] - foe;
+        // The floor keeps points next to the FOE, whose radial direction is undefined, from
+        // dominating.
+        (*length)[k] = std::max((*radial)[k].norm(), 20.0);
+      }
+    };
+    // Distance of the de-rotated end from the line through p0 and the FOE.
+    auto combine = [&](const Eval& rot, const Eval& foe, Eigen::VectorXd* r) {
+      r->resize(static_cast<Eigen::Index>(num));
+      for (size_t k = 0; k < num; ++k) {
+        const Eigen::Vector2d& d = rot.d[k];
+        const Eigen::Vector2d& radial = foe.radial[k];
+        (*r)(static_cast<Eigen::Index>(k)) =
+            (radial.x() * d.y() - radial.y() * d.x()) / foe.length[k];
+      }
+    };
+    auto evaluate = [&](const Eigen::Matrix<double, 5, 1>& v, Eval* e) {
+      rotation_part(rotation_of(v), &e->d);
+      foe_part(v.tail<2>(), &e->radial, &e->length);
+      combine(*e, *e, &e->r);
+    };
     double lambda = 1e-3;
-    Eigen::VectorXd r, r_try;
-    residuals(x, &r);
+    Eval& cur = evals[0];
+    Eval& tried = evals[1];
+    Eval& moved = evals[2];  // a Jacobian column's perturbed part
+    evaluate(x, &cur);
     auto cost = [&](const Eigen::VectorXd& res) {
       double c = 0.0;  // Huber
       const double h = options.refinement_huber_px;
@@ -89,20 +138,30 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
       }
       return c;
     };
-    double c = cost(r);
+    double c = cost(cur.r);
     const double steps[5] = {1e-6, 1e-6, 1e-6, 1e-3, 1e-3};
     Eigen::Matrix<double, 5, 5> H_last = Eigen::Matrix<double, 5, 5>::Zero();
     // The Jacobian and its scratch outlive the iterations: sized once, not allocated each time.
     Eigen::MatrixXd J;
     Eigen::VectorXd rp, rm, w;
     for (int it = 0; it < options.refinement_iterations; ++it) {
+      const Eigen::VectorXd& r = cur.r;
       J.resize(r.size(), 5);
       for (int j = 0; j < 5; ++j) {
         Eigen::Matrix<double, 5, 1> xp = x, xm = x;
         xp(j) += steps[j];
         xm(j) -= steps[j];
-        residuals(xp, &rp);
-        residuals(xm, &rm);
+        if (j < 3) {
+          rotation_part(rotation_of(xp), &moved.d);
+          combine(moved, cur, &rp);
+          rotation_part(rotation_of(xm), &moved.d);
+          combine(moved, cur, &rm);
+        } else {
+          foe_part(xp.tail<2>(), &moved.radial, &moved.length);
+          combine(cur, moved, &rp);
+          foe_part(xm.tail<2>(), &moved.radial, &moved.length);
+          combine(cur, moved, &rm);
+        }
         J.col(j) = (rp - rm) / (2.0 * steps[j]);
       }
       // IRLS weights of the Huber loss.
@@ -121,11 +180,11 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
         const Eigen::Matrix<double, 5, 1> dx = -A.ldlt().solve(g);
         if (!dx.allFinite()) break;
         const Eigen::Matrix<double, 5, 1> x_try = x + dx;
-        residuals(x_try, &r_try);
-        const double c_try = cost(r_try);
+        evaluate(x_try, &tried);
+        const double c_try = cost(tried.r);
         if (c_try < c) {
           x = x_try;
-          r = r_try;
+          std::swap(cur, tried);
           improved = (c - c_try) > 1e-12 * c;
           c = c_try;
           lambda = std::max(1e-9, lambda * 0.3);
@@ -136,6 +195,7 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
       }
       if (!improved) break;
     }
+    const Eigen::VectorXd& r = cur.r;
     const Eigen::Vector2d foe = x.tail<2>();
     if ((foe - *m.foe).norm() <= options.max_refinement_shift_px && foe.allFinite()) {
       const double angle = x.head<3>().norm();
