@@ -1,5 +1,9 @@
 #include "foeground/estimators/ego_motion.h"
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -39,6 +43,93 @@ Eigen::Vector2d Derotate(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
   return q.head<2>() / q.z();
 }
 
+void DerotationInput::Resize(size_t n) {
+  for (std::vector<double>* v : {&ux, &uy, &uz, &px, &py}) v->resize(n);
+}
+
+namespace {
+
+// One vector of DerotateMany, in Eigen's order (see the header).
+inline Eigen::Vector2d DerotateOne(const Eigen::Matrix3d& K, const Eigen::Matrix3d& R,
+                                   const DerotationInput& in, size_t k) {
+  const double x = in.ux[k], y = in.uy[k], z = in.uz[k];
+  const double v0 = (R(0, 0) * x + R(1, 0) * y) + R(2, 0) * z;  // (R^T u)_0
+  const double v1 = (R(0, 1) * x + R(1, 1) * y) + R(2, 1) * z;
+  const double v2 = (R(0, 2) * x + R(1, 2) * y) + R(2, 2) * z;
+  const double q0 = (K(0, 0) * v0 + K(0, 1) * v1) + K(0, 2) * v2;
+  const double q1 = (K(1, 0) * v0 + K(1, 1) * v1) + K(1, 2) * v2;
+  const double q2 = (K(2, 2) * v2 + K(2, 1) * v1) + K(2, 0) * v0;
+  return {q0 / q2 - in.px[k], q1 / q2 - in.py[k]};
+}
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define FOEGROUND_DEROTATE_AVX2 1
+// (a + b) + c.
+__attribute__((target("avx2"), always_inline)) inline __m256d Sum3(__m256d a, __m256d b,
+                                                                   __m256d c) {
+  return _mm256_add_pd(_mm256_add_pd(a, b), c);
+}
+
+// Vectors [0, 4 * blocks) four at a time.
+__attribute__((target("avx2"))) void DerotateAvx2(const Eigen::Matrix3d& K,
+                                                  const Eigen::Matrix3d& R,
+                                                  const DerotationInput& in, size_t blocks,
+                                                  Eigen::Vector2d* d) {
+  const __m256d r00 = _mm256_set1_pd(R(0, 0)), r10 = _mm256_set1_pd(R(1, 0)),
+                r20 = _mm256_set1_pd(R(2, 0)), r01 = _mm256_set1_pd(R(0, 1)),
+                r11 = _mm256_set1_pd(R(1, 1)), r21 = _mm256_set1_pd(R(2, 1)),
+                r02 = _mm256_set1_pd(R(0, 2)), r12 = _mm256_set1_pd(R(1, 2)),
+                r22 = _mm256_set1_pd(R(2, 2));
+  const __m256d k00 = _mm256_set1_pd(K(0, 0)), k01 = _mm256_set1_pd(K(0, 1)),
+                k02 = _mm256_set1_pd(K(0, 2)), k10 = _mm256_set1_pd(K(1, 0)),
+                k11 = _mm256_set1_pd(K(1, 1)), k12 = _mm256_set1_pd(K(1, 2)),
+                k20 = _mm256_set1_pd(K(2, 0)), k21 = _mm256_set1_pd(K(2, 1)),
+                k22 = _mm256_set1_pd(K(2, 2));
+  for (size_t blk = 0; blk < blocks; ++blk) {
+    const size_t k = 4 * blk;
+    const __m256d x = _mm256_loadu_pd(&in.ux[k]), y = _mm256_loadu_pd(&in.uy[k]),
+                  z = _mm256_loadu_pd(&in.uz[k]);
+    const __m256d v0 = Sum3(_mm256_mul_pd(r00, x), _mm256_mul_pd(r10, y), _mm256_mul_pd(r20, z));
+    const __m256d v1 = Sum3(_mm256_mul_pd(r01, x), _mm256_mul_pd(r11, y), _mm256_mul_pd(r21, z));
+    const __m256d v2 = Sum3(_mm256_mul_pd(r02, x), _mm256_mul_pd(r12, y), _mm256_mul_pd(r22, z));
+    const __m256d q0 = Sum3(_mm256_mul_pd(k00, v0), _mm256_mul_pd(k01, v1), _mm256_mul_pd(k02, v2));
+    const __m256d q1 = Sum3(_mm256_mul_pd(k10, v0), _mm256_mul_pd(k11, v1), _mm256_mul_pd(k12, v2));
+    const __m256d q2 = Sum3(_mm256_mul_pd(k22, v2), _mm256_mul_pd(k21, v1), _mm256_mul_pd(k20, v0));
+    const __m256d dx = _mm256_sub_pd(_mm256_div_pd(q0, q2), _mm256_loadu_pd(&in.px[k]));
+    const __m256d dy = _mm256_sub_pd(_mm256_div_pd(q1, q2), _mm256_loadu_pd(&in.py[k]));
+    // Interleave to (x, y) pairs: lanes (0 1) and (2 3) of the unpacked halves.
+    const __m256d lo = _mm256_unpacklo_pd(dx, dy);  // x0 y0 x2 y2
+    const __m256d hi = _mm256_unpackhi_pd(dx, dy);  // x1 y1 x3 y3
+    double* out = d[k].data();
+    _mm256_storeu_pd(out, _mm256_permute2f128_pd(lo, hi, 0x20));      // x0 y0 x1 y1
+    _mm256_storeu_pd(out + 4, _mm256_permute2f128_pd(lo, hi, 0x31));  // x2 y2 x3 y3
+  }
+}
+
+bool HaveAvx2() {
+  static const bool have = __builtin_cpu_supports("avx2");
+  return have;
+}
+#endif
+
+}  // namespace
+
+void DerotateMany(const Eigen::Matrix3d& K, const Eigen::Matrix3d& R, const DerotationInput& in,
+                  std::vector<Eigen::Vector2d>* d, bool use_avx2) {
+  const size_t n = in.size();
+  d->resize(n);
+  size_t done = 0;
+#if FOEGROUND_DEROTATE_AVX2
+  if (use_avx2 && HaveAvx2()) {
+    DerotateAvx2(K, R, in, n / 4, d->data());
+    done = n / 4 * 4;
+  }
+#else
+  (void)use_avx2;
+#endif
+  for (size_t k = done; k < n; ++k) (*d)[k] = DerotateOne(K, R, in, k);
+}
+
 namespace {
 
 // RefineJointly's residuals at one parameter vector, with their two parts: the de-rotated
@@ -64,7 +155,7 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
   // vectors, and the refinement runs again.
   using Eval = RefinementEval;
   Eval evals[3];  // the current parameters, a step tried, a Jacobian column's perturbation
-  std::vector<Eigen::Vector3d> bearing;  // K^-1 p1 of the inliers
+  DerotationInput bearing;  // K^-1 p1 and p0 of the inliers
   for (int round = 0; round < 2 && m.foe && options.refinement_iterations > 0; ++round) {
     std::vector<int> idx;
     idx.reserve(n);  // one allocation, not one per doubling
@@ -81,8 +172,10 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
     // bearings K^-1 p1 are made once. The same arithmetic as evaluating everything every time,
     // so the same values, bit for bit.
     const size_t num = idx.size();
-    bearing.resize(num);
-    for (size_t k = 0; k < num; ++k) bearing[k] = K_inv * p1[idx[k]].homogeneous();
+    bearing.Resize(num);
+    for (size_t k = 0; k < num; ++k) {
+      bearing.Set(k, K_inv * p1[idx[k]].homogeneous(), p0[idx[k]]);
+    }
     auto rotation_of = [&](const Eigen::Matrix<double, 5, 1>& v) {
       const Eigen::Vector3d w = v.head<3>();
       const double angle = w.norm();
@@ -92,11 +185,7 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
     };
     // The de-rotated flow (as Derotate(K, K_inv, R, p1) - p0).
     auto rotation_part = [&](const Eigen::Matrix3d& R, std::vector<Eigen::Vector2d>* d) {
-      d->resize(num);
-      for (size_t k = 0; k < num; ++k) {
-        const Eigen::Vector3d q = K * (R.transpose() * bearing[k]);
-        (*d)[k] = q.head<2>() / q.z() - p0[idx[k]];
-      }
+      DerotateMany(K, R, bearing, d);
     };
     auto foe_part = [&](const Eigen::Vector2d& foe, std::vector<Eigen::Vector2d>* radial,
                         std::vector<double>* length) {

@@ -94,4 +94,27 @@ EgoMotion EstimateEgoMotion(const Eigen::Matrix3d& K, const std::vector<Eigen::V
 Eigen::Vector2d Derotate(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
                          const Eigen::Matrix3d& R, const Eigen::Vector2d& p1);
 
+// Bearings K^-1 p1 and start points p0 of many vectors, as a structure of arrays, for
+// DerotateMany.
+struct DerotationInput {
+  std::vector<double> ux, uy, uz, px, py;
+  void Resize(size_t n);
+  void Set(size_t k, const Eigen::Vector3d& bearing, const Eigen::Vector2d& p0) {
+    ux[k] = bearing.x();
+    uy[k] = bearing.y();
+    uz[k] = bearing.z();
+    px[k] = p0.x();
+    py[k] = p0.y();
+  }
+  size_t size() const { return ux.size(); }
+};
+
+// d[k] = Derotate(K, K_inv, R, p1_k) - p0_k for every vector of `in` (bearing_k = K_inv
+// p1_k.homogeneous()), bit for bit: Eigen 3.4's order for K * (R^T u) (R^T u and K's rows 0
+// and 1 summed left to right, K's row 2 right to left) and for q.head<2>() / q.z() - p0, without
+// fused multiply-adds (tested). Four vectors at a time with AVX2 where the CPU has it
+// (use_avx2). RefineJointly's residuals evaluate it a dozen times per iteration.
+void DerotateMany(const Eigen::Matrix3d& K, const Eigen::Matrix3d& R, const DerotationInput& in,
+                  std::vector<Eigen::Vector2d>* d, bool use_avx2 = true);
+
 }  // namespace foeground

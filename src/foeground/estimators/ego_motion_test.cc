@@ -1,6 +1,7 @@
 #include "foeground/estimators/ego_motion.h"
 
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
@@ -129,6 +130,44 @@ TEST(EgoMotion, TooFewPointsFailsWithReason) {
   const EgoMotion m = EstimateEgoMotion(TestK(), {{1, 2}}, {{1, 3}}, EgoMotionOptions());
   EXPECT_FALSE(m.success);
   EXPECT_FALSE(m.failure_reason.empty());
+}
+
+// DerotateMany gives Derotate's values bit for bit, with AVX2 and without, over random
+// intrinsics (with skew), rotations (small and arbitrary), pixels near and far from the
+// principal point, and every remainder of its blocks of four.
+TEST(EgoMotion, DerotateManyIsDerotateBitForBit) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::uniform_real_distribution<double> px(-200.0, 1500.0);
+  for (int trial = 0; trial < 100; ++trial) {
+    Eigen::Matrix3d K;
+    K << 700 + 50 * g(rng), 0.5 * g(rng), 640 + 20 * g(rng), 0, 700 + 50 * g(rng),
+        360 + 20 * g(rng), 0, 0, 1;
+    const Eigen::Matrix3d K_inv = K.inverse();
+    const double angle = trial % 2 == 0 ? 0.02 * g(rng) : 3.0 * g(rng);
+    const Eigen::Matrix3d R =
+        Eigen::AngleAxisd(angle, Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized())
+            .toRotationMatrix();
+    const int n = trial % 13;
+    DerotationInput in;
+    in.Resize(n);
+    std::vector<Eigen::Vector2d> p0(n), p1(n);
+    for (int k = 0; k < n; ++k) {
+      p0[k] = Eigen::Vector2d(px(rng), px(rng));
+      p1[k] = p0[k] + Eigen::Vector2d(5 * g(rng), 5 * g(rng));
+      in.Set(k, K_inv * p1[k].homogeneous(), p0[k]);
+    }
+    for (bool avx2 : {true, false}) {
+      std::vector<Eigen::Vector2d> d;
+      DerotateMany(K, R, in, &d, avx2);
+      ASSERT_EQ(d.size(), static_cast<size_t>(n));
+      for (int k = 0; k < n; ++k) {
+        const Eigen::Vector2d expected = Derotate(K, K_inv, R, p1[k]) - p0[k];
+        EXPECT_EQ(d[k].x(), expected.x()) << "trial " << trial << " k " << k << " avx2 " << avx2;
+        EXPECT_EQ(d[k].y(), expected.y()) << "trial " << trial << " k " << k << " avx2 " << avx2;
+      }
+    }
+  }
 }
 
 }  // namespace
