@@ -272,11 +272,9 @@ struct GeometricClassifier::Impl {
   cv::Ptr<cv::DISOpticalFlow> dis;
   cv::Size small_size;
   // The image-only half of the dense stage for one frame pair (PrepareDense): both frames at
-  // the dense resolution, DIS flow between them, the first's texture (texture is a header on
-  // texture_scratch's buffers, which a swap of the struct moves along with it).
+  // the dense resolution, DIS flow between them, the first's texture.
   struct DenseInputs {
     cv::Mat prev_small, cur_small, flow, texture;
-    MinEigenScratch texture_scratch;
     const unsigned char* prev_data = nullptr;  // the pair it was made from (buffers, not pixels)
     const unsigned char* cur_data = nullptr;
     double ms = 0.0;  // what making it took
@@ -284,6 +282,9 @@ struct GeometricClassifier::Impl {
   DenseInputs dense_in;    // the pair being classified; dense_in.flow seeds DIS's next call
   DenseInputs dense_next;  // PrepareDense's, taken by the next Dense() of that pair
   bool dense_next_ready = false;
+  // The texture's working buffers, one set for both DenseInputs (PrepareDense runs one at a
+  // time): about 60 bytes a dense pixel, 7.8 MB at 1920x1080.
+  MinEigenScratch texture_scratch;
   double dense_flow_ms = 0.0;      // dense_in's making, for the report
   bool dense_flow_inline = false;  // made by Dense() itself (not prepared ahead)
   cv::Mat zmap, moving_small, grown;
@@ -1848,8 +1849,9 @@ struct GeometricClassifier::Impl {
     // scenes 0.7876 -> 0.7803, bumpy seed 3 -0.037, overtake -0.012 to -0.022. The support
     // rule and the colour cut, both at frame t, redraw the outline.
     dis->calc(d.prev_small, d.cur_small, d.flow);
-    d.texture =
-        CornerMinEigenVal(d.prev_small, cv::Rect(cv::Point(), small_size), 5, &d.texture_scratch);
+    // A copy: the header CornerMinEigenVal returns is on the scratch that both share.
+    CornerMinEigenVal(d.prev_small, cv::Rect(cv::Point(), small_size), 5, &texture_scratch)
+        .copyTo(d.texture);
     d.prev_data = prev_gray.data;
     d.cur_data = gray.data;
     d.ms = watch.ElapsedMs();
