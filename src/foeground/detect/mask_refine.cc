@@ -202,8 +202,8 @@ bool CutRegion(const CutContext& ctx, int c, const cv::Rect& box, int factor, Ma
     const unsigned char* a = pixels.ptr<unsigned char>(y0) + dims * x0;
     const unsigned char* b = pixels.ptr<unsigned char>(y1) + dims * x1;
     double d2 = 0.0;
-    for (int k = 0; k < dims; ++k) {
-      const double d = static_cast<double>(a[k]) - b[k];
+    for (int ch = 0; ch < dims; ++ch) {
+      const double d = static_cast<double>(a[ch]) - b[ch];
       d2 += d * d;
     }
     return d2;

@@ -204,8 +204,9 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
   const bool prepare =
       geometric_ && have_previous_ && options_.concurrent_dense && options_.geometric.dense;
   if (!concurrent) tracker_.Replenish();
-  // One helper task: the detection (when concurrent), then the lookahead's tracking (when
-  // given a next frame). The promise tells when the detection is done, before the task is.
+  // One helper task: the dense flow (when prepared), the detection (when concurrent), then the
+  // lookahead's tracking (when given a next frame). Promises tell when the dense flow and the
+  // detection are done, before the task is.
   std::shared_ptr<std::promise<void>> detected;
   std::future<void> detection_done;
   if (concurrent) {

@@ -183,10 +183,6 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
                                            : Eigen::Matrix3d::Identity();
       return Eigen::Matrix3d(dR * R0);
     };
-    // The de-rotated flow (as Derotate(K, K_inv, R, p1) - p0).
-    auto rotation_part = [&](const Eigen::Matrix3d& R, std::vector<Eigen::Vector2d>* d) {
-      DerotateMany(K, R, bearing, d);
-    };
     auto foe_part = [&](const Eigen::Vector2d& foe, std::vector<Eigen::Vector2d>* radial,
                         std::vector<double>* length) {
       radial->resize(num);
@@ -208,8 +204,9 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
             (radial.x() * d.y() - radial.y() * d.x()) / foe.length[k];
       }
     };
+    // The rotation part, the de-rotated flow, is DerotateMany's (Derotate(K, K_inv, R, p1) - p0).
     auto evaluate = [&](const Eigen::Matrix<double, 5, 1>& v, Eval* e) {
-      rotation_part(rotation_of(v), &e->d);
+      DerotateMany(K, rotation_of(v), bearing, &e->d);
       foe_part(v.tail<2>(), &e->radial, &e->length);
       combine(*e, *e, &e->r);
     };
@@ -241,9 +238,9 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
         xp(j) += steps[j];
         xm(j) -= steps[j];
         if (j < 3) {
-          rotation_part(rotation_of(xp), &moved.d);
+          DerotateMany(K, rotation_of(xp), bearing, &moved.d);
           combine(moved, cur, &rp);
-          rotation_part(rotation_of(xm), &moved.d);
+          DerotateMany(K, rotation_of(xm), bearing, &moved.d);
           combine(moved, cur, &rm);
         } else {
           foe_part(xp.tail<2>(), &moved.radial, &moved.length);
