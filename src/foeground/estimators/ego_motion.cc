@@ -13,6 +13,8 @@
 #include <Eigen/LU>
 #include <opencv2/calib3d.hpp>
 
+#include "foeground/core/cpu_features.h"
+
 namespace foeground {
 
 void EgoMotionOptions::Check() const {
@@ -106,10 +108,6 @@ __attribute__((target("avx2"))) void DerotateAvx2(const Eigen::Matrix3d& K,
   }
 }
 
-bool HaveAvx2() {
-  static const bool have = __builtin_cpu_supports("avx2");
-  return have;
-}
 #endif
 
 }  // namespace
@@ -120,7 +118,7 @@ void DerotateMany(const Eigen::Matrix3d& K, const Eigen::Matrix3d& R, const Dero
   d->resize(n);
   size_t done = 0;
 #if FOEGROUND_DEROTATE_AVX2
-  if (use_avx2 && HaveAvx2()) {
+  if (use_avx2 && CpuHasAvx2()) {
     DerotateAvx2(K, R, in, n / 4, d->data());
     done = n / 4 * 4;
   }

@@ -12,6 +12,8 @@
 #include <Eigen/LU>
 #include <Eigen/SVD>
 
+#include "foeground/core/cpu_features.h"
+
 namespace foeground {
 
 void RotationEstimatorOptions::Check() const {
@@ -101,10 +103,6 @@ __attribute__((target("avx2"))) int CountRangeAvx2(const BearingPairs& p, const 
   return count;
 }
 
-bool HaveAvx2() {
-  static const bool have = __builtin_cpu_supports("avx2");
-  return have;
-}
 #endif
 
 }  // namespace
@@ -117,7 +115,7 @@ int CountRotationInliers(const BearingPairs& pairs, const Eigen::Matrix3d& R, do
     need = 0;
   }
 #if FOEGROUND_ROTATION_AVX2
-  const bool avx2 = use_avx2 && HaveAvx2();
+  const bool avx2 = use_avx2 && CpuHasAvx2();
 #else
   const bool avx2 = false;
   (void)use_avx2;

@@ -14,6 +14,8 @@
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define FOEGROUND_LK_AVX2 1
 #include <immintrin.h>
+
+#include "foeground/core/cpu_features.h"
 #else
 #define FOEGROUND_LK_AVX2 0
 #endif
@@ -621,10 +623,6 @@ FOEGROUND_AVX2 float PatchErrorAvx2(const cv::Mat& next, int x0, int y0, const W
   return static_cast<float>(sum) * 1.f / static_cast<float>(32 * p->width * p->height);
 }
 
-bool HaveAvx2() {
-  static const bool have = __builtin_cpu_supports("avx2");
-  return have;
-}
 #endif
 
 struct Config {
@@ -928,7 +926,7 @@ void TrackPyramidalLK(const std::vector<cv::Mat>& prev_pyramid,
                          : std::min(std::max(criteria.epsilon, 0.), 10.);
   cfg.epsilon = eps * eps;
 #if FOEGROUND_LK_AVX2
-  cfg.avx2 = use_avx2 && HaveAvx2();
+  cfg.avx2 = use_avx2 && CpuHasAvx2();
 #else
   (void)use_avx2;
 #endif
@@ -950,22 +948,23 @@ void TrackPyramidalLK(const std::vector<cv::Mat>& prev_pyramid,
       heap.resize(static_cast<size_t>(2) * 6 * plane);
       base = heap.data();
     }
+    const int blocks = window.width / 8;
     int columns[kFast];
+    if (fast) {
+      // The AVX2 layout: within whole blocks, window column 8b + k at 8b + 2 (k % 4) + k / 4.
+      for (int c = 0; c < window.width; ++c) {
+        const int m = c % 8;
+        columns[c] = c < blocks * 8 ? c - m + 2 * (m % 4) + m / 4 : c;
+      }
+    }
     Patch patches[2];
     for (int k = 0; k < 2; ++k) {
       Patch& p = patches[k];
       p.width = window.width;
       p.height = window.height;
       p.stride = stride;
-      p.blocks = window.width / 8;
-      if (fast) {
-        // The AVX2 layout: within whole blocks, window column 8b + k at 8b + 2 (k % 4) + k / 4.
-        for (int c = 0; c < window.width; ++c) {
-          const int m = c % 8;
-          columns[c] = c < p.blocks * 8 ? c - m + 2 * (m % 4) + m / 4 : c;
-        }
-        p.col = columns;
-      }
+      p.blocks = blocks;
+      if (fast) p.col = columns;
       short* b = base + static_cast<size_t>(k) * 6 * plane;
       p.ival = b;
       p.ix = b + plane;
