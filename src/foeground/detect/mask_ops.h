@@ -1,5 +1,8 @@
 #pragma once
 
+#include <cstdint>
+#include <vector>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -15,10 +18,16 @@ namespace foeground {
 void DilateNearSetPixels(const cv::Mat& mask, const cv::Mat& kernel, cv::Mat* out);
 
 // cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S) computed on the
-// mask's non-zero bounding box only: the same components, numbered in the same (raster) order.
-// The box's corner is rounded down to even coordinates so that a 2x2-block scan (OpenCV's
-// default for 8-connectivity) pairs the same rows and columns as over the whole frame; the
-// test finds the same labels without the rounding too, so it is a precaution, not a need.
+// mask's non-zero bounding box only: the same components, labels, stats and centroids, bit for
+// bit. OpenCV's default for 8-connectivity (Spaghetti) scans 2x2 blocks and numbers the
+// components in the raster order of the blocks (pairs of rows), not of the pixels: the first of
+// two components can be the one that starts a row lower. The box's corner is rounded down to
+// even coordinates so that its blocks are the whole frame's.
+// The labelling itself works on the mask's runs of set pixels (union-find of the runs that touch
+// on consecutive rows), at the cost of the runs, not of the pixels: OpenCV's scan, with its
+// statistics, was a millisecond or more a frame (docs/bench.md, "Session 32"). A box with no
+// background pixel at all, whose background row OpenCV fills with its "no pixel" values, is
+// left to OpenCV.
 struct BoxedComponents {
   cv::Rect box;    // where labels were computed (frame pixels); empty for an empty mask
   int count = 1;   // number of labels, background (0) included
@@ -28,6 +37,19 @@ struct BoxedComponents {
   cv::Mat stats;
   cv::Mat centroids;  // as OpenCV's, in the box's pixels
   cv::Mat storage;    // CV_32S, at least the mask's size: `labels` is its top-left corner
+  // The labelling's buffers, kept from call to call.
+  struct Run {
+    int y, x0, x1;  // box pixels, x1 inclusive
+  };
+  std::vector<Run> runs;
+  std::vector<int> row_begin;  // per box row, its first run (and one past the last row)
+  std::vector<int> parent;     // union-find over runs, then the run's final label
+  std::vector<int> order;      // the root runs, in label order
+  struct Sums {                // per label: bounds, area and coordinate sums (box pixels)
+    int left, top, right, bottom;
+    std::int64_t area, sum_x, sum_y;
+  };
+  std::vector<Sums> sums;
   // Label of a frame pixel (0 outside the box).
   int LabelAt(const cv::Point& p) const {
     return box.contains(p) ? labels.at<int>(p - box.tl()) : 0;

@@ -1,5 +1,6 @@
 #include "foeground/detect/mask_ops.h"
 
+#include <cstring>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -93,6 +94,86 @@ TEST(MaskOps, ComponentsInTheBoxAreTheWholeFramesInTheSameOrder) {
       EXPECT_EQ(wrong, 0) << where;
     }
   }
+}
+
+// Random masks whose components' block order and pixel order differ (scattered pixels, noise at
+// several densities, diagonal chains, checkerboards, thin lines, full rows), at odd and even
+// sizes: labels, statistics and centroids are OpenCV's bit for bit, over the box (as the
+// run-length labelling replaced it) and, for the components, over the whole frame.
+TEST(MaskOps, RunLabellingIsOpenCvsBitForBit) {
+  BoxedComponents got;
+  cv::RNG rng(7);
+  int masks = 0, components = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    const cv::Size size(rng.uniform(1, 90), rng.uniform(1, 70));
+    cv::Mat mask = cv::Mat::zeros(size, CV_8UC1);
+    const int kind = trial % 6;
+    if (kind == 0 || kind == 1) {
+      // Noise: sparse (many small components) to dense (few large ones, holes).
+      const double p = kind == 0 ? rng.uniform(0.02, 0.2) : rng.uniform(0.3, 0.8);
+      for (int y = 0; y < size.height; ++y) {
+        for (int x = 0; x < size.width; ++x) {
+          if (rng.uniform(0.0, 1.0) < p) mask.at<unsigned char>(y, x) = rng.uniform(1, 256);
+        }
+      }
+    } else if (kind == 2) {
+      // Checkerboard patches and diagonal chains: 8- but not 4-connected.
+      for (int y = 0; y < size.height; ++y) {
+        for (int x = 0; x < size.width; ++x) {
+          if ((x + y) % 2 == 0 && rng.uniform(0, 4) != 0) mask.at<unsigned char>(y, x) = 255;
+        }
+      }
+    } else if (kind == 3) {
+      // Horizontal and vertical lines, some spanning the whole mask.
+      for (int k = rng.uniform(1, 6); k > 0; --k) {
+        const cv::Point a(rng.uniform(0, size.width), rng.uniform(0, size.height));
+        const cv::Point b = rng.uniform(0, 2) ? cv::Point(rng.uniform(0, size.width), a.y)
+                                              : cv::Point(a.x, rng.uniform(0, size.height));
+        cv::line(mask, a, b, 255);
+      }
+      if (rng.uniform(0, 3) == 0) mask.row(rng.uniform(0, size.height)).setTo(255);
+    } else {
+      mask = BlobMask(size, 1000 + trial, rng.uniform(1, 12));
+    }
+    if (cv::countNonZero(mask) == 0) continue;
+    ++masks;
+    LabelComponentsInBox(mask, &got);
+    const std::string where = "trial " + std::to_string(trial);
+    // OpenCV over the same box.
+    cv::Mat labels, stats, centroids;
+    const int n =
+        cv::connectedComponentsWithStats(mask(got.box), labels, stats, centroids, 8, CV_32S);
+    ASSERT_EQ(got.count, n) << where;
+    components += n - 1;
+    EXPECT_EQ(cv::countNonZero(got.labels != labels), 0) << where;
+    for (int c = 0; c < n; ++c) {
+      for (int k = 0; k < cv::CC_STAT_MAX; ++k) {
+        int expected = stats.at<int>(c, k);
+        if (c > 0 && k == cv::CC_STAT_LEFT) expected += got.box.x;
+        if (c > 0 && k == cv::CC_STAT_TOP) expected += got.box.y;
+        EXPECT_EQ(got.stats.at<int>(c, k), expected) << where << " label " << c << " stat " << k;
+      }
+      for (int k = 0; k < 2; ++k) {
+        // Bit for bit: the same integer sums over the same area (and OpenCV's own NaN for the
+        // background of a box without any, which is left to OpenCV).
+        const double a = got.centroids.at<double>(c, k), b = centroids.at<double>(c, k);
+        EXPECT_EQ(std::memcmp(&a, &b, sizeof a), 0)
+            << where << " label " << c << ": " << a << " vs " << b;
+      }
+    }
+    // And the whole frame's components, in its order.
+    cv::Mat full_labels;
+    ASSERT_EQ(cv::connectedComponents(mask, full_labels, 8, CV_32S), n) << where;
+    int wrong = 0;
+    for (int y = 0; y < size.height; ++y) {
+      for (int x = 0; x < size.width; ++x)
+        wrong += got.LabelAt({x, y}) != full_labels.at<int>(y, x);
+    }
+    EXPECT_EQ(wrong, 0) << where;
+  }
+  // The trials did cover what they are for.
+  EXPECT_GT(masks, 500);
+  EXPECT_GT(components, 10000);
 }
 
 // The definition, over the whole frame: zero pixels 4-connected to a zero pixel on the image's
