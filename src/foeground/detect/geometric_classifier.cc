@@ -304,7 +304,7 @@ struct GeometricClassifier::Impl {
   std::vector<size_t> outline_candidates, outline_background;
   std::vector<bool> outline;
   std::vector<cv::Point> refine_seeds;
-  cv::Mat fill_scratch;  // FillHoles' buffer
+  FillHolesScratch fill_scratch;  // FillHoles' buffers
   // Groups whose dense support reaches farther than dense_support_px
   // (dense_support_flow_fraction): their hull's corners, or their tracks' end points for a
   // group of discs (full-resolution pixels), laid end to end in `wide_points`, and how far

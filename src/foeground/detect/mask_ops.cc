@@ -221,31 +221,59 @@ void LabelComponentsInBox(const cv::Mat& mask, BoxedComponents* out) {
   }
 }
 
-void FillHoles(cv::Mat* mask, cv::Mat* scratch) {
+void FillHoles(cv::Mat* mask, FillHolesScratch* scratch) {
   if (mask->type() != CV_8UC1) throw std::invalid_argument("FillHoles: 8-bit mask");
   const cv::Rect box = cv::boundingRect(*mask);
   if (box.empty()) return;
-  // The box with a one-pixel frame of background, which stands for everything outside the box
-  // (all background, since the box holds every set pixel) and outside the image.
-  const cv::Size padded(box.width + 2, box.height + 2);
-  if (scratch->rows < padded.height || scratch->cols < padded.width) {
-    scratch->create(
-        cv::Size(std::max(scratch->cols, padded.width), std::max(scratch->rows, padded.height)),
-        CV_8UC1);
-  }
-  cv::Mat work = (*scratch)(cv::Rect(0, 0, padded.width, padded.height));
-  work.setTo(0);
-  cv::Mat inner = work(cv::Rect(1, 1, box.width, box.height));
-  (*mask)(box).copyTo(inner);
-  // The outside, and every zero pixel it reaches, becomes 1; what stays 0 is a hole.
-  cv::floodFill(work, cv::Point(0, 0), 1, nullptr, 0, 0, 4);
+  // The background's runs in the box, 4-connected across rows: a set of them that touches the
+  // box's edge reaches the outside (all background, as the box holds every set pixel, and the
+  // image's own edge counts as outside); any other set is a hole.
   cv::Mat target = (*mask)(box);
-  for (int y = 0; y < box.height; ++y) {
-    const unsigned char* w = inner.ptr<unsigned char>(y);
-    unsigned char* m = target.ptr<unsigned char>(y);
-    for (int x = 0; x < box.width; ++x) {
-      if (w[x] == 0) m[x] = 255;
+  FindRuns(target, &scratch->runs, &scratch->row_begin);
+  const std::vector<BoxedComponents::Run>& set = scratch->runs;
+  const std::vector<int>& set_begin = scratch->row_begin;
+  std::vector<BoxedComponents::Run>& bg = scratch->background;
+  std::vector<int>& bg_begin = scratch->background_begin;
+  bg.clear();
+  bg_begin.assign(box.height + 1, 0);
+  const int w = box.width, h = box.height;
+  for (int y = 0; y < h; ++y) {
+    bg_begin[y] = static_cast<int>(bg.size());
+    int x = 0;
+    for (int i = set_begin[y]; i < set_begin[y + 1]; ++i) {
+      if (set[i].x0 > x) bg.push_back({y, x, set[i].x0 - 1});
+      x = set[i].x1 + 1;
     }
+    if (x < w) bg.push_back({y, x, w - 1});
+  }
+  bg_begin[h] = static_cast<int>(bg.size());
+  const int n = static_cast<int>(bg.size());
+  std::vector<int>& parent = scratch->parent;
+  std::vector<char>& outside = scratch->outside;
+  parent.resize(n);
+  outside.resize(n);
+  for (int i = 0; i < n; ++i) {
+    parent[i] = i;
+    outside[i] = bg[i].y == 0 || bg[i].y == h - 1 || bg[i].x0 == 0 || bg[i].x1 == w - 1;
+  }
+  for (int y = 1; y < h; ++y) {
+    int j = bg_begin[y - 1];
+    const int j_end = bg_begin[y];
+    for (int i = bg_begin[y]; i < bg_begin[y + 1]; ++i) {
+      // 4-connected: the runs above that share a column with this one.
+      while (j < j_end && bg[j].x1 < bg[i].x0) ++j;
+      for (int k = j; k < j_end && bg[k].x0 <= bg[i].x1; ++k) {
+        const int a = Find(parent, i), b = Find(parent, k);
+        if (a == b) continue;
+        parent[b] = a;
+        outside[a] = outside[a] || outside[b];
+      }
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    if (outside[Find(parent, i)]) continue;
+    unsigned char* row = target.ptr<unsigned char>(bg[i].y);
+    std::fill(row + bg[i].x0, row + bg[i].x1 + 1, 255);
   }
 }
 

@@ -67,8 +67,13 @@ void LabelComponentsInBox(const cv::Mat& mask, BoxedComponents* out);
 // Sets the holes of an 8-bit single-channel mask to 255: every zero pixel from which no path of
 // zero pixels (4-connected, the complement of the regions' 8-connectivity) leads out of the
 // image. Background that reaches the image's edge is not a hole (a region cut by the edge keeps
-// its open side). Works on the mask's non-zero bounding box, padded by one pixel of background;
-// `scratch` is reused from call to call.
-void FillHoles(cv::Mat* mask, cv::Mat* scratch);
+// its open side). Works on the runs of background in the mask's non-zero bounding box (cost of
+// the runs; a flood fill of the box was 0.3-0.4 ms a frame, docs/bench.md "Session 32").
+struct FillHolesScratch {  // FillHoles' buffers, reused from call to call
+  std::vector<BoxedComponents::Run> runs, background;
+  std::vector<int> row_begin, background_begin, parent;
+  std::vector<char> outside;
+};
+void FillHoles(cv::Mat* mask, FillHolesScratch* scratch);
 
 }  // namespace foeground

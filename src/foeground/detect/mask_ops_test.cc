@@ -215,7 +215,7 @@ cv::Mat FillHolesByDefinition(const cv::Mat& mask) {
 }
 
 TEST(MaskOps, FillHolesFillsEnclosedBackgroundOnly) {
-  cv::Mat scratch;
+  FillHolesScratch scratch;
   const cv::Size size(120, 90);
   // A ring: its inside is filled, its outside is not.
   cv::Mat ring = cv::Mat::zeros(size, CV_8UC1);
@@ -273,7 +273,7 @@ TEST(MaskOps, FillHolesFillsEnclosedBackgroundOnly) {
 }
 
 TEST(MaskOps, FillHolesEqualsTheDefinitionOverTheWholeFrame) {
-  cv::Mat scratch;  // reused across sizes, as the classifier does
+  FillHolesScratch scratch;  // reused across sizes, as the classifier does
   int with_holes = 0;
   for (const cv::Size size : {cv::Size(321, 203), cv::Size(64, 48), cv::Size(640, 360)}) {
     for (unsigned seed = 1; seed <= 40; ++seed) {
@@ -293,6 +293,27 @@ TEST(MaskOps, FillHolesEqualsTheDefinitionOverTheWholeFrame) {
     }
   }
   EXPECT_GT(with_holes, 30);  // the cases do have holes to fill
+  // Noise and checkerboards: holes everywhere, many closed only across a diagonal of set pixels
+  // (4-connected background) and open across a diagonal of background pixels.
+  cv::RNG rng(11);
+  int filled = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const cv::Size size(rng.uniform(1, 80), rng.uniform(1, 60));
+    cv::Mat mask = cv::Mat::zeros(size, CV_8UC1);
+    const double p = rng.uniform(0.2, 0.9);
+    for (int y = 0; y < size.height; ++y) {
+      for (int x = 0; x < size.width; ++x) {
+        const bool set = trial % 3 == 0 ? (x + y) % 2 == 0 && rng.uniform(0.0, 1.0) < p
+                                        : rng.uniform(0.0, 1.0) < p;
+        if (set) mask.at<unsigned char>(y, x) = rng.uniform(1, 256);
+      }
+    }
+    const cv::Mat want = FillHolesByDefinition(mask);
+    filled += cv::countNonZero(want != mask);
+    FillHoles(&mask, &scratch);
+    EXPECT_EQ(cv::countNonZero(mask != want), 0) << "trial " << trial;
+  }
+  EXPECT_GT(filled, 5000);
 }
 
 }  // namespace
