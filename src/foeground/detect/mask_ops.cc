@@ -37,9 +37,9 @@ int Find(std::vector<int>& parent, int i) {
   return i;
 }
 
-// The runs of set pixels of each row of `box` (an 8-bit mask), appended to *runs.
-void FindRuns(const cv::Mat& box, std::vector<BoxedComponents::Run>* runs,
-              std::vector<int>* row_begin) {
+// The runs of set pixels of each row of `box` (an 8-bit mask) into *runs, row by row, and where
+// each row's runs begin (one entry more than rows).
+void FindRuns(const cv::Mat& box, std::vector<PixelRun>* runs, std::vector<int>* row_begin) {
   runs->clear();
   row_begin->assign(box.rows + 1, 0);
   const int w = box.cols;
@@ -74,12 +74,29 @@ void FindRuns(const cv::Mat& box, std::vector<BoxedComponents::Run>* runs,
 
 // LabelComponentsInBox's labelling of `box` (the mask's box) into out->labels / stats /
 // centroids / count; false (nothing written) when the box has no background pixel.
+// Calls touch(i, k) for every run i and every run k of the row above that touches it: shares a
+// column (reach 0, 4-connectivity) or lies within one column of it (reach 1, 8-connectivity).
+template <typename Touch>
+void ForTouchingRuns(const std::vector<PixelRun>& runs, const std::vector<int>& row_begin,
+                     int reach, Touch touch) {
+  const int rows = static_cast<int>(row_begin.size()) - 1;
+  for (int y = 1; y < rows; ++y) {
+    int j = row_begin[y - 1];
+    const int j_end = row_begin[y];
+    for (int i = row_begin[y]; i < row_begin[y + 1]; ++i) {
+      // Runs above that end left of this run's reach cannot touch it nor any later run.
+      while (j < j_end && runs[j].x1 < runs[i].x0 - reach) ++j;
+      for (int k = j; k < j_end && runs[k].x0 <= runs[i].x1 + reach; ++k) touch(i, k);
+    }
+  }
+}
+
 bool LabelRuns(const cv::Mat& box, BoxedComponents* out) {
-  std::vector<BoxedComponents::Run>& runs = out->runs;
+  std::vector<PixelRun>& runs = out->runs;
   FindRuns(box, &runs, &out->row_begin);
   const int w = box.cols, h = box.rows;
   std::int64_t set_pixels = 0;
-  for (const BoxedComponents::Run& r : runs) set_pixels += r.x1 - r.x0 + 1;
+  for (const PixelRun& r : runs) set_pixels += r.x1 - r.x0 + 1;
   if (set_pixels == static_cast<std::int64_t>(w) * h) return false;
   // Union-find: a run joins every run of the row above within one column of it (8-connected).
   // The root of a set is its run that comes first in OpenCV's block order.
@@ -98,15 +115,7 @@ bool LabelRuns(const cv::Mat& box, BoxedComponents* out) {
     parent[b] = a;
   };
   const std::vector<int>& row_begin = out->row_begin;
-  for (int y = 1; y < h; ++y) {
-    int j = row_begin[y - 1];
-    const int j_end = row_begin[y];
-    for (int i = row_begin[y]; i < row_begin[y + 1]; ++i) {
-      // Runs above that end left of this run's reach cannot touch it nor any later run.
-      while (j < j_end && runs[j].x1 < runs[i].x0 - 1) ++j;
-      for (int k = j; k < j_end && runs[k].x0 <= runs[i].x1 + 1; ++k) unite(i, k);
-    }
-  }
+  ForTouchingRuns(runs, row_begin, 1, unite);
   // Labels in block order of the roots (each root is its set's first run in that order).
   std::vector<int>& order = out->order;
   order.clear();
@@ -136,7 +145,7 @@ bool LabelRuns(const cv::Mat& box, BoxedComponents* out) {
     int bg_first = 0;  // the row's first and last background columns
     int bg_last = w - 1;
     for (int i = row_begin[y]; i < row_begin[y + 1]; ++i) {
-      const BoxedComponents::Run& r = runs[i];
+      const PixelRun& r = runs[i];
       const int c = -parent[i];
       std::fill(l + r.x0, l + r.x1 + 1, c);
       BoxedComponents::Sums& m = sums[c];
@@ -230,9 +239,9 @@ void FillHoles(cv::Mat* mask, FillHolesScratch* scratch) {
   // image's own edge counts as outside); any other set is a hole.
   cv::Mat target = (*mask)(box);
   FindRuns(target, &scratch->runs, &scratch->row_begin);
-  const std::vector<BoxedComponents::Run>& set = scratch->runs;
+  const std::vector<PixelRun>& set = scratch->runs;
   const std::vector<int>& set_begin = scratch->row_begin;
-  std::vector<BoxedComponents::Run>& bg = scratch->background;
+  std::vector<PixelRun>& bg = scratch->background;
   std::vector<int>& bg_begin = scratch->background_begin;
   bg.clear();
   bg_begin.assign(box.height + 1, 0);
@@ -256,20 +265,12 @@ void FillHoles(cv::Mat* mask, FillHolesScratch* scratch) {
     parent[i] = i;
     outside[i] = bg[i].y == 0 || bg[i].y == h - 1 || bg[i].x0 == 0 || bg[i].x1 == w - 1;
   }
-  for (int y = 1; y < h; ++y) {
-    int j = bg_begin[y - 1];
-    const int j_end = bg_begin[y];
-    for (int i = bg_begin[y]; i < bg_begin[y + 1]; ++i) {
-      // 4-connected: the runs above that share a column with this one.
-      while (j < j_end && bg[j].x1 < bg[i].x0) ++j;
-      for (int k = j; k < j_end && bg[k].x0 <= bg[i].x1; ++k) {
-        const int a = Find(parent, i), b = Find(parent, k);
-        if (a == b) continue;
-        parent[b] = a;
-        outside[a] = outside[a] || outside[b];
-      }
-    }
-  }
+  ForTouchingRuns(bg, bg_begin, 0, [&](int i, int k) {
+    const int a = Find(parent, i), b = Find(parent, k);
+    if (a == b) return;
+    parent[b] = a;
+    outside[a] = outside[a] || outside[b];
+  });
   for (int i = 0; i < n; ++i) {
     if (outside[Find(parent, i)]) continue;
     unsigned char* row = target.ptr<unsigned char>(bg[i].y);

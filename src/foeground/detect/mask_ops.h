@@ -17,6 +17,11 @@ namespace foeground {
 // mask's size.
 void DilateNearSetPixels(const cv::Mat& mask, const cv::Mat& kernel, cv::Mat* out);
 
+// A run of set (or, for FillHoles, unset) pixels of one row: box pixels, x1 inclusive.
+struct PixelRun {
+  int y, x0, x1;
+};
+
 // cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S) computed on the
 // mask's non-zero bounding box only: the same components, labels, stats and centroids, bit for
 // bit. OpenCV's default for 8-connectivity (Spaghetti) scans 2x2 blocks and numbers the
@@ -38,10 +43,7 @@ struct BoxedComponents {
   cv::Mat centroids;  // as OpenCV's, in the box's pixels
   cv::Mat storage;    // CV_32S, at least the mask's size: `labels` is its top-left corner
   // The labelling's buffers, kept from call to call.
-  struct Run {
-    int y, x0, x1;  // box pixels, x1 inclusive
-  };
-  std::vector<Run> runs;
+  std::vector<PixelRun> runs;
   std::vector<int> row_begin;  // per box row, its first run (and one past the last row)
   std::vector<int> parent;     // union-find over runs, then the run's final label
   std::vector<int> order;      // the root runs, in label order
@@ -70,7 +72,7 @@ void LabelComponentsInBox(const cv::Mat& mask, BoxedComponents* out);
 // its open side). Works on the runs of background in the mask's non-zero bounding box (cost of
 // the runs; a flood fill of the box was 0.3-0.4 ms a frame, docs/bench.md "Session 32").
 struct FillHolesScratch {  // FillHoles' buffers, reused from call to call
-  std::vector<BoxedComponents::Run> runs, background;
+  std::vector<PixelRun> runs, background;
   std::vector<int> row_begin, background_begin, parent;
   std::vector<char> outside;
 };
