@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <memory>
@@ -44,9 +45,11 @@ StageStats Stats(const std::string& name, const std::vector<double>& ms) {
   return s;
 }
 
-// The input over and over: re-opened at its end, so that a short clip gives any number of
-// frames. next_index() restarts at each opening, so next_index() == 1 after a Read marks the
-// first frame of a pass. A decoding error (or an input without a frame) throws.
+// The input over and over, so that a short clip gives any number of frames: rewound at its end
+// (a seek, FrameSource::Rewind), or re-opened where that is not possible or does not give the
+// same first frame again (then re-opened at every later end too). next_index() restarts at each
+// pass, so next_index() == 1 after a Read marks the first frame of a pass. A decoding error (or
+// an input without a frame) throws.
 class LoopingSource : public FrameSource {
  public:
   explicit LoopingSource(std::string input) : input_(std::move(input)) { description_ = input_; }
@@ -56,18 +59,37 @@ class LoopingSource : public FrameSource {
       return true;
     }
     if (source_ && !source_->error().empty()) throw std::runtime_error(source_->error());
-    source_ = FrameSource::Open(input_);
-    if (!source_->Read(frame)) {
-      throw std::runtime_error(source_->error().empty() ? input_ + ": no frame could be read"
-                                                        : source_->error());
+    const bool first_pass = !source_;
+    bool rewound = false;
+    if (!first_pass && rewind_ && source_->Rewind()) {
+      rewound = source_->Read(frame) && SameImage(*frame, first_frame_);
+      rewind_ = rewound;
     }
+    if (!rewound) {
+      source_ = FrameSource::Open(input_);
+      if (!source_->Read(frame)) {
+        throw std::runtime_error(source_->error().empty() ? input_ + ": no frame could be read"
+                                                          : source_->error());
+      }
+    }
+    if (first_pass) first_frame_ = frame->clone();
     next_index_ = source_->next_index();
     return true;
   }
 
  private:
+  static bool SameImage(const cv::Mat& a, const cv::Mat& b) {
+    if (a.size() != b.size() || a.type() != b.type()) return false;
+    for (int y = 0; y < a.rows; ++y) {
+      if (std::memcmp(a.ptr(y), b.ptr(y), a.cols * a.elemSize()) != 0) return false;
+    }
+    return true;
+  }
+
   std::string input_;
   std::unique_ptr<FrameSource> source_;
+  cv::Mat first_frame_;  // the first pass's first frame, which a rewind must give again
+  bool rewind_ = true;   // false once a rewind failed: re-open from then on
 };
 
 double CpuSeconds() {

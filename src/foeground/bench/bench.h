@@ -27,8 +27,9 @@ struct BenchOptions {
   // Mode, tracker, classifier settings. `tracker.max_features` and `geometric.dense` are the
   // knobs the sweep turns.
   PipelineOptions pipeline;
-  // Frames to process (>= 2). The input is re-opened from its start when it has fewer, and the
-  // pipeline is reset there (the jump from the last frame to the first is not motion).
+  // Frames to process (>= 2). The input starts again from its first frame when it has fewer
+  // (rewound, or re-opened where a rewind does not give the same first frame), and the pipeline
+  // is reset there (the jump from the last frame to the first is not motion).
   int frames = 300;
   // Resize every decoded frame to this size (intrinsics scaled to match); nullopt = native.
   std::optional<cv::Size> resize;
@@ -64,7 +65,7 @@ struct BenchResult {
   int max_features = 0;       // FeatureTrackerOptions.max_features
   int frames = 0;             // frames decoded and processed
   int classified_frames = 0;  // of those, frames with a previous frame (stage statistics)
-  int passes = 0;             // times the input was opened (loops)
+  int passes = 0;             // passes over the input (loops)
   int opencv_threads = 0;     // cv::getNumThreads() during the run
   bool pipelined = false;     // decoding on its own thread (BenchOptions.pipeline_decode)
   bool lookahead = false;     // BenchOptions.lookahead, in geometric mode
@@ -80,7 +81,7 @@ struct BenchResult {
   // masks/objects, and "frame" = the work of one frame (decode + resize + Pipeline::Process),
   // whichever thread did it.
   std::vector<StageStats> stages;
-  double wall_s = 0.0;        // first decode to last result, input re-opening included
+  double wall_s = 0.0;        // first decode to last result, rewinding the input included
   double frames_per_s = 0.0;  // frames / wall_s: end to end, decode included (overlapped when
                               // pipelined)
   // CPU time (user + system, all threads) of the process over the same span, per frame: what

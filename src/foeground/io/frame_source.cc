@@ -43,6 +43,11 @@ class ImageListSource : public FrameSource {
     ++next_index_;
     return true;
   }
+  bool Rewind() override {
+    next_index_ = 0;
+    error_.clear();
+    return true;
+  }
   std::optional<int> frame_count() const override { return static_cast<int>(files_.size()); }
   std::string FrameName(int index) const override {
     if (index >= 0 && index < static_cast<int>(files_.size())) return files_[index];
@@ -78,6 +83,15 @@ class VideoSource : public FrameSource {
       return false;
     }
     ++next_index_;
+    return true;
+  }
+  // A seek to the first frame. Whether the decoder then gives the same frames is for the
+  // caller to check (bench compares the first frame); OpenCV 4.6's FFmpeg seek to frame 0 does
+  // on the shipped clip (every frame of three passes equal, tested).
+  bool Rewind() override {
+    if (!capture_.set(cv::CAP_PROP_POS_FRAMES, 0.0)) return false;
+    next_index_ = 0;
+    error_.clear();
     return true;
   }
   std::optional<double> fps() const override { return fps_; }

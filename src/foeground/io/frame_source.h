@@ -25,6 +25,11 @@ class FrameSource {
   // Reads the next frame (8-bit BGR or grayscale). Returns false at the end. When a frame
   // cannot be decoded, returns false and sets error() (a one-line message naming the frame).
   virtual bool Read(cv::Mat* frame) = 0;
+  // Goes back to the first frame: the next Read returns frame 0 again, next_index() is 0 and
+  // error() is cleared. Returns false when this source cannot (the caller opens it anew). For
+  // `foeground bench`, which loops a short clip: a video's rewind is a seek to its start, a
+  // fraction of a millisecond, where a new decoder costs ~15 ms and fresh pages.
+  virtual bool Rewind() { return false; }
 
   // Frame rate stored in the source (videos), if any.
   virtual std::optional<double> fps() const { return std::nullopt; }

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -113,6 +114,64 @@ TEST_F(FrameSourceTest, VideoRoundTrip) {
   while (src->Read(&f)) ++n;
   EXPECT_EQ(n, 5);
   EXPECT_TRUE(src->error().empty());
+}
+
+bool SameImage(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && a.type() == b.type() && cv::norm(a, b, cv::NORM_INF) == 0.0;
+}
+
+// Every frame of a pass after Rewind() is byte for byte the first pass's, with the indices
+// from 0 again: what `bench` relies on when it loops a clip by seeking instead of re-opening.
+void ExpectRewindRepeatsThePass(FrameSource* src) {
+  std::vector<cv::Mat> first;
+  cv::Mat f;
+  while (src->Read(&f)) first.push_back(f.clone());
+  ASSERT_TRUE(src->error().empty());
+  ASSERT_GE(first.size(), 2u);
+  for (int pass = 0; pass < 2; ++pass) {
+    ASSERT_TRUE(src->Rewind());
+    EXPECT_EQ(src->next_index(), 0);
+    size_t n = 0;
+    while (src->Read(&f)) {
+      ASSERT_LT(n, first.size());
+      EXPECT_TRUE(SameImage(f, first[n])) << "pass " << pass << " frame " << n;
+      ++n;
+      EXPECT_EQ(src->next_index(), static_cast<int>(n));
+    }
+    EXPECT_EQ(n, first.size());
+    EXPECT_TRUE(src->error().empty());
+  }
+}
+
+TEST_F(FrameSourceTest, RewindRepeatsAVideo) {
+  // Distinct frames (a moving bar), so that a seek landing on the wrong frame would show.
+  const std::string path = (dir_ / "bar.mp4").string();
+  {
+    cv::VideoWriter w(path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 12.0,
+                      cv::Size(64, 48));
+    ASSERT_TRUE(w.isOpened());
+    for (int i = 0; i < 9; ++i) {
+      cv::Mat m(48, 64, CV_8UC3, cv::Scalar(40, 40, 40));
+      m.colRange(i * 6, i * 6 + 8).setTo(cv::Scalar(250, 200, 100));
+      w.write(m);
+    }
+  }
+  auto src = FrameSource::Open(path);
+  ExpectRewindRepeatsThePass(src.get());
+}
+
+// The shipped clip is H.264 (High profile): the seek must restart decoding at its key frame.
+TEST_F(FrameSourceTest, RewindRepeatsTheShippedClip) {
+  auto src =
+      FrameSource::Open(std::string(FOEGROUND_SOURCE_DIR) + "/data/udacity-highway/test_video.mp4");
+  ExpectRewindRepeatsThePass(src.get());
+}
+
+TEST_F(FrameSourceTest, RewindRepeatsAnImageList) {
+  for (int i = 0; i < 3; ++i)
+    cv::imwrite((dir_ / ("f" + std::to_string(i) + ".png")).string(), Frame(i));
+  auto src = FrameSource::Open(dir_.string());
+  ExpectRewindRepeatsThePass(src.get());
 }
 
 TEST_F(FrameSourceTest, IgnoreMaskIsReadAsGrayAndMustFitTheFrames) {
