@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 #include <opencv2/core/utility.hpp>
@@ -613,13 +614,57 @@ void FeatureTracker::SeedVelocities(size_t num_old, size_t first, int cell_w, in
   }
 }
 
+namespace {
+
+// cv::minMaxLoc's masked float path is a scalar loop (2.3 % of paper mode's CPU). Here floats
+// are compared as integers: with the magnitude bits of the negative ones flipped, the
+// signed-integer order is the float order of finite values, and an integer max vectorises
+// without -ffast-math. The one difference: -0 orders below +0 (for OpenCV they are equal and the
+// first seen stays), which can only change the sign of a zero maximum; the quality threshold is
+// then a zero of either sign, and compares alike.
+inline std::int32_t OrderedKey(float v) {
+  std::int32_t bits;
+  std::memcpy(&bits, &v, sizeof(bits));
+  return bits ^ ((bits >> 31) & 0x7fffffff);
+}
+
+}  // namespace
+
+double MaskedMaximum(const cv::Mat& eig, const cv::Mat& mask) {
+  // No finite float has the smallest key (it is a NaN's): still the smallest at the end means no
+  // pixel counted.
+  constexpr std::int32_t kNone = std::numeric_limits<std::int32_t>::min();
+  const int rows = eig.rows, cols = eig.cols;
+  std::int32_t best = kNone;
+  for (int y = 0; y < rows; ++y) {
+    const float* row = eig.ptr<float>(y);
+    std::int32_t row_best = kNone;
+    if (mask.empty()) {
+      for (int x = 0; x < cols; ++x) row_best = std::max(row_best, OrderedKey(row[x]));
+    } else {
+      const unsigned char* m = mask.ptr<unsigned char>(y);
+      for (int x = 0; x < cols; ++x) {
+        // Branch-free (the value is read whether it counts or not), so that it vectorises.
+        const std::int32_t key = OrderedKey(row[x]);
+        const std::int32_t counted = -static_cast<std::int32_t>(m[x] != 0);  // all ones or 0
+        row_best = std::max(row_best, (key & counted) | (kNone & ~counted));
+      }
+    }
+    best = std::max(best, row_best);
+  }
+  if (best == kNone) return 0.0;
+  const std::int32_t bits = best ^ ((best >> 31) & 0x7fffffff);  // OrderedKey is its own inverse
+  float v;
+  std::memcpy(&v, &bits, sizeof(v));
+  return v;
+}
+
 void SelectGoodFeatures(const cv::Mat& eig, const cv::Mat& mask, int max_corners,
                         double quality_level, double min_distance, GoodFeaturesScratch* scratch,
                         std::vector<cv::Point2f>* corners) {
   CV_Assert(eig.type() == CV_32FC1 &&
             (mask.empty() || (mask.type() == CV_8UC1 && mask.size() == eig.size())));
-  double max_value = 0.0;
-  cv::minMaxLoc(eig, nullptr, &max_value, nullptr, nullptr, mask);
+  const double max_value = MaskedMaximum(eig, mask);
   // cv::threshold(THRESH_TOZERO) compares in float: values not above it count as 0.
   const float threshold = static_cast<float>(max_value * quality_level);
   std::vector<CornerCandidate>* candidates = &scratch->candidates;

@@ -111,6 +111,12 @@ struct GoodFeaturesScratch {
   std::vector<unsigned char> flags, ones;
 };
 
+// The largest value of a finite CV_32FC1 image where `mask` (CV_8UC1, same size) is non-zero,
+// or over all of it when the mask is empty; 0 when no pixel counts. cv::minMaxLoc's maximum,
+// bit for bit but for the sign of a zero maximum, in a loop that vectorises (SelectGoodFeatures'
+// quality threshold; OpenCV's masked float path is scalar).
+double MaskedMaximum(const cv::Mat& eig, const cv::Mat& mask);
+
 // cv::goodFeaturesToTrack's corner selection (OpenCV 4.6, imgproc/src/featureselect.cpp) on a
 // minimum-eigenvalue image computed beforehand (cv::cornerMinEigenVal), so that one image can
 // serve many cells. Step for step as OpenCV, so that the same eigenvalues give the same corners

@@ -307,6 +307,41 @@ TEST(FeatureTracker, ApertureIsElongatedAlongAnEdgeAndRoundOnTexture) {
   EXPECT_GT(texture, 50);
 }
 
+// MaskedMaximum is cv::minMaxLoc's maximum: negative, zero and positive values, ties, masks
+// that keep nothing, one pixel or a scattered part, regions of a larger image (row strides).
+TEST(MaskedMaximum, EqualsMinMaxLoc) {
+  cv::RNG rng(7);
+  int compared = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const int rows = rng.uniform(1, 40), cols = rng.uniform(1, 90);
+    cv::Mat big(rows + 4, cols + 7, CV_32F);
+    const int kind = trial % 4;
+    for (int y = 0; y < big.rows; ++y) {
+      for (int x = 0; x < big.cols; ++x) {
+        float v = static_cast<float>(rng.gaussian(1.0)) * std::pow(10.0f, rng.uniform(-6, 4));
+        if (kind == 1) v = -std::abs(v);                            // all negative
+        if (kind == 2) v = static_cast<float>(rng.uniform(-2, 3));  // ties, zeros
+        if (kind == 3 && rng.uniform(0, 4) == 0) v = 0.0f;          // many zeros
+        big.at<float>(y, x) = v;
+      }
+    }
+    const cv::Mat eig = big(cv::Rect(3, 2, cols, rows));
+    cv::Mat mask_big(big.size(), CV_8U);
+    rng.fill(mask_big, cv::RNG::UNIFORM, 0, 2);
+    mask_big *= 255;
+    cv::Mat none = cv::Mat::zeros(rows, cols, CV_8U);
+    cv::Mat one = none.clone();
+    one.at<unsigned char>(rng.uniform(0, rows), rng.uniform(0, cols)) = 7;
+    for (const cv::Mat& m : {cv::Mat(), cv::Mat(mask_big(cv::Rect(3, 2, cols, rows))), none, one}) {
+      double expected = 0.0;
+      cv::minMaxLoc(eig, nullptr, &expected, nullptr, nullptr, m);
+      ASSERT_EQ(MaskedMaximum(eig, m), expected) << "trial " << trial;
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 1600);
+}
+
 // The selection on a precomputed eigenvalue image is goodFeaturesToTrack's, corner for corner
 // and in the same order: on textures with ties (flat patches, clipped noise), with and without
 // masks, with minimum distances below 1, fractional and integer, and with corner limits.
