@@ -622,10 +622,52 @@ namespace {
 // without -ffast-math. The one difference: -0 orders below +0 (for OpenCV they are equal and the
 // first seen stays), which can only change the sign of a zero maximum; the quality threshold is
 // then a zero of either sign, and compares alike.
+// Clones for x86-64-v3 (AVX2, 2013 on) beside the baseline, for the two loops below that only
+// compare (no arithmetic whose rounding could differ between clones): twice the lanes.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define FOEGROUND_AVX2_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define FOEGROUND_AVX2_CLONES
+#endif
+
 inline std::int32_t OrderedKey(float v) {
   std::int32_t bits;
   std::memcpy(&bits, &v, sizeof(bits));
   return bits ^ ((bits >> 31) & 0x7fffffff);
+}
+
+// flag[x] = 1 where row[x] is above the threshold, masked in (m[x] != 0) and no smaller than
+// any of its 8 neighbours, for x in [1, cols - 1). Branch-free, so that it vectorises.
+FOEGROUND_AVX2_CLONES void FlagLocalMaxima(const float* __restrict__ above,
+                                           const float* __restrict__ row,
+                                           const float* __restrict__ below,
+                                           const unsigned char* __restrict__ m, float threshold,
+                                           int cols, unsigned char* __restrict__ flag) {
+  for (int x = 1; x < cols - 1; ++x) {
+    const float v = row[x];
+    flag[x] = static_cast<unsigned char>((v > threshold) & (m[x] != 0) & (above[x - 1] <= v) &
+                                         (above[x] <= v) & (above[x + 1] <= v) & (row[x - 1] <= v) &
+                                         (row[x + 1] <= v) & (below[x - 1] <= v) & (below[x] <= v) &
+                                         (below[x + 1] <= v));
+  }
+}
+
+// The largest key of a row: all of it (m == nullptr) or where m is set, kNone if none.
+FOEGROUND_AVX2_CLONES std::int32_t RowMaximumKey(const float* __restrict__ row,
+                                                 const unsigned char* __restrict__ m, int cols,
+                                                 std::int32_t none) {
+  std::int32_t best = none;
+  if (m == nullptr) {
+    for (int x = 0; x < cols; ++x) best = std::max(best, OrderedKey(row[x]));
+  } else {
+    for (int x = 0; x < cols; ++x) {
+      // Branch-free (the value is read whether it counts or not), so that it vectorises.
+      const std::int32_t key = OrderedKey(row[x]);
+      const std::int32_t counted = -static_cast<std::int32_t>(m[x] != 0);  // all ones or 0
+      best = std::max(best, (key & counted) | (none & ~counted));
+    }
+  }
+  return best;
 }
 
 }  // namespace
@@ -637,20 +679,8 @@ double MaskedMaximum(const cv::Mat& eig, const cv::Mat& mask) {
   const int rows = eig.rows, cols = eig.cols;
   std::int32_t best = kNone;
   for (int y = 0; y < rows; ++y) {
-    const float* row = eig.ptr<float>(y);
-    std::int32_t row_best = kNone;
-    if (mask.empty()) {
-      for (int x = 0; x < cols; ++x) row_best = std::max(row_best, OrderedKey(row[x]));
-    } else {
-      const unsigned char* m = mask.ptr<unsigned char>(y);
-      for (int x = 0; x < cols; ++x) {
-        // Branch-free (the value is read whether it counts or not), so that it vectorises.
-        const std::int32_t key = OrderedKey(row[x]);
-        const std::int32_t counted = -static_cast<std::int32_t>(m[x] != 0);  // all ones or 0
-        row_best = std::max(row_best, (key & counted) | (kNone & ~counted));
-      }
-    }
-    best = std::max(best, row_best);
+    const unsigned char* m = mask.empty() ? nullptr : mask.ptr<unsigned char>(y);
+    best = std::max(best, RowMaximumKey(eig.ptr<float>(y), m, cols, kNone));
   }
   if (best == kNone) return 0.0;
   const std::int32_t bits = best ^ ((best >> 31) & 0x7fffffff);  // OrderedKey is its own inverse
@@ -674,10 +704,9 @@ void SelectGoodFeatures(const cv::Mat& eig, const cv::Mat& mask, int max_corners
   if (threshold >= 0.0f) {
     // v == dilate(thresholded)(x, y) means no thresholded neighbour is larger; for v above a
     // non-negative threshold that is "no raw neighbour is larger" (a neighbour at or below the
-    // threshold counts as 0 <= v). Evaluated without branches so that the compiler vectorises
-    // the row, then the (few) flagged pixels are collected.
-    // The sizes in locals: the flags are bytes, which may alias anything, eig.cols included, and
-    // the loop's bound re-read through the Mat would keep it from vectorising.
+    // threshold counts as 0 <= v). Flagged row by row (FlagLocalMaxima, vectorised), then the
+    // (few) flagged pixels are collected. The sizes in locals: the flags are bytes, which may
+    // alias anything, eig.cols included.
     const int rows = eig.rows, cols = eig.cols;
     flags_row->resize(cols);
     unsigned char* flag = flags_row->data();
@@ -687,13 +716,7 @@ void SelectGoodFeatures(const cv::Mat& eig, const cv::Mat& mask, int max_corners
       const float* row = eig.ptr<float>(y);
       const float* below = eig.ptr<float>(y + 1);
       const unsigned char* m = mask.empty() ? ones_row->data() : mask.ptr<unsigned char>(y);
-      for (int x = 1; x < cols - 1; ++x) {
-        const float v = row[x];
-        flag[x] = static_cast<unsigned char>(
-            (v > threshold) & (m[x] != 0) & (above[x - 1] <= v) & (above[x] <= v) &
-            (above[x + 1] <= v) & (row[x - 1] <= v) & (row[x + 1] <= v) & (below[x - 1] <= v) &
-            (below[x] <= v) & (below[x + 1] <= v));
-      }
+      FlagLocalMaxima(above, row, below, m, threshold, cols, flag);
       // Flagged pixels are few: skip eight clear flags at a time.
       for (int x = 1; x < cols - 1;) {
         if (x + 8 <= cols - 1) {
