@@ -31,10 +31,11 @@ void PrintError(const char* what) { std::cerr << "foeground: " << OneLine(what) 
 // serves such blocks with mmap once they pass its (adaptive) threshold and gives the freed top
 // of a heap back to the kernel, so a later frame's buffer is fresh pages, each a page fault:
 // 70-100 a frame in paper mode on the shipped clip, a few microseconds each on a VM. Keeping
-// large blocks in the heap and the freed memory in the process costs no peak memory (the same
-// buffers are reused; `bench` peak resident memory unchanged, 1280x720 and 1920x1080) and took
-// paper mode's page faults from ~120k to ~21k over 1200 frames (docs/bench.md, session 33). A
-// process-wide policy, so the tool sets it and the library does not. GLIBC_TUNABLES naming a
+// large blocks in the heap and the freed memory in the process took paper mode's page faults
+// from ~120k to ~21k over 1200 frames; the buffers are reused, so `bench`'s peak resident memory
+// did not change (1280x720 and 1920x1080), `run`'s grew by ~10 MB (its writer's freed blocks
+// stay; docs/bench.md, session 33). A process-wide policy, so the tool sets it and the library
+// does not. GLIBC_TUNABLES naming a
 // glibc.malloc tunable leaves the user's choice alone.
 void KeepLargeBlocksInTheHeap() {
 #if defined(__GLIBC__)
