@@ -616,12 +616,6 @@ void FeatureTracker::SeedVelocities(size_t num_old, size_t first, int cell_w, in
 
 namespace {
 
-// cv::minMaxLoc's masked float path is a scalar loop (2.3 % of paper mode's CPU). Here floats
-// are compared as integers: with the magnitude bits of the negative ones flipped, the
-// signed-integer order is the float order of finite values, and an integer max vectorises
-// without -ffast-math. The one difference: -0 orders below +0 (for OpenCV they are equal and the
-// first seen stays), which can only change the sign of a zero maximum; the quality threshold is
-// then a zero of either sign, and compares alike.
 // Clones for x86-64-v3 (AVX2, 2013 on) beside the baseline, for the two loops below that only
 // compare (no arithmetic whose rounding could differ between clones): twice the lanes.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
@@ -630,6 +624,12 @@ namespace {
 #define FOEGROUND_AVX2_CLONES
 #endif
 
+// MaskedMaximum: cv::minMaxLoc's masked float path is a scalar loop (2.3 % of paper mode's CPU).
+// Here floats are compared as integers: with the magnitude bits of the negative ones flipped,
+// the signed-integer order is the float order of finite values, and an integer max vectorises
+// without -ffast-math. The one difference: -0 orders below +0 (for OpenCV they are equal and the
+// first seen stays), which can only change the sign of a zero maximum; the quality threshold is
+// then a zero of either sign, and compares alike.
 inline std::int32_t OrderedKey(float v) {
   std::int32_t bits;
   std::memcpy(&bits, &v, sizeof(bits));
@@ -673,6 +673,8 @@ FOEGROUND_AVX2_CLONES std::int32_t RowMaximumKey(const float* __restrict__ row,
 }  // namespace
 
 double MaskedMaximum(const cv::Mat& eig, const cv::Mat& mask) {
+  CV_Assert(eig.type() == CV_32FC1 &&
+            (mask.empty() || (mask.type() == CV_8UC1 && mask.size() == eig.size())));
   // No finite float has the smallest key (it is a NaN's): still the smallest at the end means no
   // pixel counted.
   constexpr std::int32_t kNone = std::numeric_limits<std::int32_t>::min();
