@@ -9,6 +9,7 @@
 #   min_eigen_bench.cc           the corner response per detection cell, ours vs OpenCV
 #   pyramidal_lk_bench.cc        pyramidal LK on a frame pair of the shipped clip, ours vs OpenCV
 #   mask_ops_bench.cc            connected components of sparse masks, ours (runs) vs OpenCV
+#   allocator_policy_bench.cc    no benchmark: the tool's allocator policy for all of them
 find_package(benchmark REQUIRED)
 file(GLOB FOEGROUND_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc)
 add_executable(foeground_bench ${FOEGROUND_BENCH_SOURCES})

@@ -5,18 +5,14 @@
 #include <cctype>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <exception>
 #include <iostream>
 #include <stdexcept>
 
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
-
 #include <CLI/CLI.hpp>
 #include <opencv2/core/utils/logger.hpp>
 
+#include "foeground/core/malloc_policy.h"
 #include "foeground/core/one_line.h"
 #include "tools/commands.h"
 
@@ -26,33 +22,12 @@ using foeground::OneLine;
 
 void PrintError(const char* what) { std::cerr << "foeground: " << OneLine(what) << "\n"; }
 
-// Every frame frees and allocates buffers of megabytes: the decoded frame (2.7 MB at 1280x720
-// BGR), pyramids and their derivatives after a reset, OpenCV's temporaries. glibc by default
-// serves such blocks with mmap once they pass its (adaptive) threshold and gives the freed top
-// of a heap back to the kernel, so a later frame's buffer is fresh pages, each a page fault:
-// 70-100 a frame in paper mode on the shipped clip, a few microseconds each on a VM. Keeping
-// large blocks in the heap and the freed memory in the process took paper mode's page faults
-// from ~120k to ~21k over 1200 frames; the buffers are reused, so `bench`'s peak resident memory
-// did not change (1280x720 and 1920x1080), `run`'s grew by ~10 MB (its writer's freed blocks
-// stay; docs/bench.md, session 33). A process-wide policy, so the tool sets it and the library
-// does not. GLIBC_TUNABLES naming a
-// glibc.malloc tunable leaves the user's choice alone.
-void KeepLargeBlocksInTheHeap() {
-#if defined(__GLIBC__)
-  const char* tunables = std::getenv("GLIBC_TUNABLES");
-  if (tunables != nullptr && std::strstr(tunables, "glibc.malloc.") != nullptr) return;
-  // Both: setting either one turns off glibc's adaptive thresholds, leaving the other at its
-  // 128 kB default (measured, as GLIBC_TUNABLES: the trim threshold alone 1.6M page faults, the
-  // mmap threshold alone 0.73M). 32 MB is the largest mmap threshold glibc accepts on 64-bit.
-  mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
-  mallopt(M_TRIM_THRESHOLD, 256 * 1024 * 1024);
-#endif
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  KeepLargeBlocksInTheHeap();
+  // The allocator policy for frame-sized buffers (core/malloc_policy.h): a process's choice, so
+  // the tool makes it, not the library.
+  foeground::KeepLargeBlocksInTheHeap();
   // FFmpeg logs decoder complaints (a truncated file, a corrupt macroblock) straight to stderr,
   // many lines per frame; the tool reports such problems itself, in one line. 8 = AV_LOG_FATAL.
   // A user who wants FFmpeg's view sets the variable (or OPENCV_FFMPEG_DEBUG) themselves.
