@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <memory>
@@ -16,6 +15,7 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "foeground/core/same_pixels.h"
 #include "foeground/core/stopwatch.h"
 #include "foeground/estimators/statistics.h"
 #include "foeground/io/calibration.h"
@@ -62,7 +62,7 @@ class LoopingSource : public FrameSource {
     const bool first_pass = !source_;
     bool rewound = false;
     if (!first_pass && rewind_ && source_->Rewind()) {
-      rewound = source_->Read(frame) && SameImage(*frame, first_frame_);
+      rewound = source_->Read(frame) && SamePixels(*frame, first_frame_);
       rewind_ = rewound;
     }
     if (!rewound) {
@@ -78,14 +78,6 @@ class LoopingSource : public FrameSource {
   }
 
  private:
-  static bool SameImage(const cv::Mat& a, const cv::Mat& b) {
-    if (a.size() != b.size() || a.type() != b.type()) return false;
-    for (int y = 0; y < a.rows; ++y) {
-      if (std::memcmp(a.ptr(y), b.ptr(y), a.cols * a.elemSize()) != 0) return false;
-    }
-    return true;
-  }
-
   std::string input_;
   std::unique_ptr<FrameSource> source_;
   cv::Mat first_frame_;  // the first pass's first frame, which a rewind must give again

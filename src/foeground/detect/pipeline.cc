@@ -1,7 +1,6 @@
 #include "foeground/detect/pipeline.h"
 
 #include <algorithm>
-#include <cstring>
 #include <functional>
 #include <future>
 #include <memory>
@@ -10,6 +9,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "foeground/core/same_pixels.h"
 #include "foeground/core/stopwatch.h"
 
 namespace foeground {
@@ -128,19 +128,6 @@ void ToGray(const cv::Mat& frame, cv::Mat* gray) {
   } else {
     frame.copyTo(*gray);
   }
-}
-
-// Whether two images hold the same pixels: the same buffer with the same geometry does without
-// reading it (the pipeline's usual case, `next` handed back as the next frame), anything else
-// is compared byte for byte.
-bool SamePixels(const cv::Mat& a, const cv::Mat& b) {
-  if (a.size() != b.size() || a.type() != b.type()) return false;
-  if (a.data == b.data && a.step == b.step) return true;
-  const size_t row_bytes = a.cols * a.elemSize();
-  for (int y = 0; y < a.rows; ++y) {
-    if (std::memcmp(a.ptr(y), b.ptr(y), row_bytes) != 0) return false;
-  }
-  return true;
 }
 
 }  // namespace

@@ -13,6 +13,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "foeground/core/same_pixels.h"
+
 namespace foeground {
 namespace {
 namespace fs = std::filesystem;
@@ -116,10 +118,6 @@ TEST_F(FrameSourceTest, VideoRoundTrip) {
   EXPECT_TRUE(src->error().empty());
 }
 
-bool SameImage(const cv::Mat& a, const cv::Mat& b) {
-  return a.size() == b.size() && a.type() == b.type() && cv::norm(a, b, cv::NORM_INF) == 0.0;
-}
-
 // Every frame of a pass after Rewind() is byte for byte the first pass's, with the indices
 // from 0 again: what `bench` relies on when it loops a clip by seeking instead of re-opening.
 void ExpectRewindRepeatsThePass(FrameSource* src) {
@@ -134,7 +132,7 @@ void ExpectRewindRepeatsThePass(FrameSource* src) {
     size_t n = 0;
     while (src->Read(&f)) {
       ASSERT_LT(n, first.size());
-      EXPECT_TRUE(SameImage(f, first[n])) << "pass " << pass << " frame " << n;
+      EXPECT_TRUE(SamePixels(f, first[n])) << "pass " << pass << " frame " << n;
       ++n;
       EXPECT_EQ(src->next_index(), static_cast<int>(n));
     }
