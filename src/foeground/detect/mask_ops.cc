@@ -72,8 +72,6 @@ void FindRuns(const cv::Mat& box, std::vector<PixelRun>* runs, std::vector<int>*
   (*row_begin)[box.rows] = static_cast<int>(runs->size());
 }
 
-// LabelComponentsInBox's labelling of `box` (the mask's box) into out->labels / stats /
-// centroids / count; false (nothing written) when the box has no background pixel.
 // Calls touch(i, k) for every run i and every run k of the row above that touches it: shares a
 // column (reach 0, 4-connectivity) or lies within one column of it (reach 1, 8-connectivity).
 template <typename Touch>
@@ -91,6 +89,8 @@ void ForTouchingRuns(const std::vector<PixelRun>& runs, const std::vector<int>& 
   }
 }
 
+// LabelComponentsInBox's labelling of `box` (the mask's box) into out->labels / stats /
+// centroids / count; false, with none of those written, when the box has no background pixel.
 bool LabelRuns(const cv::Mat& box, BoxedComponents* out) {
   std::vector<PixelRun>& runs = out->runs;
   FindRuns(box, &runs, &out->row_begin);
