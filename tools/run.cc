@@ -123,7 +123,7 @@ void Run(const RunArgs& args) {
   if (args.threads > 0) cv::setNumThreads(args.threads);
   PrepareOutputDirectory(args.out, args.overwrite);
   std::unique_ptr<FrameSource> source = FrameSource::Open(args.input);
-  cv::Mat frame;
+  cv::Mat frame, gray;  // gray: made by the decoding thread (pipelined), else empty
   if (!source->Read(&frame)) {
     throw std::runtime_error(source->error().empty() ? args.input + ": no frame could be read"
                                                      : source->error());
@@ -174,9 +174,18 @@ void Run(const RunArgs& args) {
   // frame's tracking overlaps this frame's classification (a helper thread, Pipeline::Process
   // with `next`). The outputs are the same bytes either way: every stage sees the same frames
   // in the same order.
+  // In paper mode (no lookahead) the decoding thread also makes each frame's gray image, which
+  // Process then takes instead of converting on this thread (the same images; +2 % frames/s in
+  // `bench`, docs/bench.md "Session 34"). Geometric mode's lookahead converts the next frame on
+  // its helper already, and there the decoding thread's conversion gained nothing.
+  PrefetchingFrameSource* prefetch = nullptr;
   if (!args.no_pipeline) {
     wopt.queue_frames = kPipelineQueueFrames;
-    source = std::make_unique<PrefetchingFrameSource>(std::move(source), kPipelineQueueFrames);
+    auto p = std::make_unique<PrefetchingFrameSource>(
+        std::move(source), kPipelineQueueFrames,
+        /*make_gray=*/options.mode == DetectionMode::kPaper);
+    prefetch = p.get();
+    source = std::move(p);
   }
   RunWriter writer(args.out, size, wopt);
 
@@ -200,12 +209,12 @@ void Run(const RunArgs& args) {
     // The next frame is read before this one is processed: pipelined, the pipeline starts
     // tracking it while this one is classified (Pipeline::Process with `next`; the same results).
     const bool last = args.max_frames > 0 && processed + 1 >= args.max_frames;
-    cv::Mat next;
-    const bool more = !last && source->Read(&next);
+    cv::Mat next, next_gray;
+    const bool more = !last && (prefetch ? prefetch->Read(&next, &next_gray) : source->Read(&next));
     const int next_index = source->next_index() - 1;
     FrameResult result;
     try {
-      result = pipeline.Process(frame, nullptr, more && !args.no_pipeline ? next : cv::Mat());
+      result = pipeline.Process(frame, nullptr, more && !args.no_pipeline ? next : cv::Mat(), gray);
     } catch (const std::exception& e) {
       // The library refusing a frame is a property of this input, not of the command line (so
       // exit 1, not 2 for its std::invalid_argument); the frames before it are still valid.
@@ -218,6 +227,7 @@ void Run(const RunArgs& args) {
     progress.Update(processed);
     if (!more) break;
     frame = next;
+    gray = next_gray;
     index = next_index;
   }
   if (stopped.empty() && !interrupted) stopped = source->error();

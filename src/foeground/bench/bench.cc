@@ -236,16 +236,20 @@ BenchResult RunBench(const BenchOptions& options) {
   // Pipelined (default): the decoding runs on a thread of its own, a bounded queue ahead, as in
   // `foeground run`; its time per frame is measured there, and "wait" is how long the
   // processing waited for a decoded frame (0 when the decoder keeps ahead).
+  // Pipeline::Process uses the next frame in geometric mode only.
+  result.lookahead = options.lookahead && options.pipeline.mode == DetectionMode::kGeometric;
   std::unique_ptr<FrameSource> frames = std::make_unique<LoopingSource>(options.input);
   PrefetchingFrameSource* prefetch = nullptr;
   if (options.pipeline_decode) {
-    auto p = std::make_unique<PrefetchingFrameSource>(std::move(frames), 2);
+    // The gray images too, on the decoding thread, as `foeground run` makes them: not when the
+    // frames are resized here (after decoding), nor with the lookahead, whose helper converts
+    // the next frame.
+    auto p = std::make_unique<PrefetchingFrameSource>(std::move(frames), 2,
+                                                      !resize && !result.lookahead);
     prefetch = p.get();
     frames = std::move(p);
   }
   result.pipelined = options.pipeline_decode;
-  // Pipeline::Process uses the next frame in geometric mode only.
-  result.lookahead = options.lookahead && options.pipeline.mode == DetectionMode::kGeometric;
   result.concurrent_detection = options.pipeline.concurrent_detection;
   result.concurrent_dense = options.pipeline.concurrent_dense &&
                             options.pipeline.mode == DetectionMode::kGeometric &&
@@ -253,16 +257,24 @@ BenchResult RunBench(const BenchOptions& options) {
   // One decoded (and resized) frame with what reading it cost.
   struct Input {
     cv::Mat image;     // what the pipeline gets
+    cv::Mat gray;      // its gray image, when made on the decoding thread
     cv::Mat decoded;   // as read
     bool starts_pass;  // the first frame of a pass over the input
-    double decode_ms, wait_ms, resize_ms;
+    double decode_ms, gray_ms, wait_ms, resize_ms;
   };
   const auto read = [&](Input* in) {
     Stopwatch watch;
-    in->decoded = cv::Mat();     // a buffer of its own: the last one may still be in use
-    frames->Read(&in->decoded);  // LoopingSource never ends: it throws instead
+    in->decoded = cv::Mat();  // a buffer of its own: the last one may still be in use
+    // LoopingSource never ends: it throws instead.
+    if (prefetch) {
+      prefetch->Read(&in->decoded, &in->gray);
+    } else {
+      frames->Read(&in->decoded);
+      in->gray = cv::Mat();
+    }
     const double read_ms = watch.LapMs();
     in->decode_ms = prefetch ? prefetch->last_decode_ms() : read_ms;
+    in->gray_ms = prefetch ? prefetch->last_gray_ms() : 0.0;
     in->wait_ms = prefetch ? read_ms : 0.0;
     if (in->decoded.size() != result.native_size) {
       throw std::runtime_error(
@@ -294,13 +306,15 @@ BenchResult RunBench(const BenchOptions& options) {
       ++result.passes;
       if (result.frames > 0) pipeline.Reset();
     }
-    const cv::Mat ahead = options.lookahead && more && !next.starts_pass ? next.image : cv::Mat();
+    const bool use_next = options.lookahead && more && !next.starts_pass;
+    const cv::Mat ahead = use_next ? next.image : cv::Mat();
     PipelineTimings t;
     Stopwatch watch;
-    const FrameResult r = pipeline.Process(current.image, &t, ahead);
-    // The work of this frame: its own decode and resize (done one iteration earlier when read
-    // ahead) and its processing; the next frame's read is the next frame's.
-    const double frame_ms = current.decode_ms + current.resize_ms + watch.LapMs();
+    const FrameResult r = pipeline.Process(current.image, &t, ahead, current.gray);
+    // The work of this frame: its own decode, gray conversion and resize (done one iteration
+    // earlier when read ahead, and the first two on the decoding thread when pipelined) and its
+    // processing; the next frame's read is the next frame's.
+    const double frame_ms = current.decode_ms + current.gray_ms + current.resize_ms + watch.LapMs();
     ++result.frames;
     const Input done = current;
     if (more) std::swap(current, next);
@@ -312,7 +326,8 @@ BenchResult RunBench(const BenchOptions& options) {
     samples.decode.push_back(done.decode_ms);
     samples.wait.push_back(done.wait_ms);
     samples.resize.push_back(done.resize_ms);
-    samples.gray.push_back(t.gray_ms);
+    // Wherever it was made: on the decoding thread (pipelined) or in Process.
+    samples.gray.push_back(done.gray_ms + t.gray_ms);
     samples.tracking.push_back(t.tracking_ms);
     samples.detection.push_back(t.detection_ms);
     samples.ego.push_back(t.ego_motion_ms);

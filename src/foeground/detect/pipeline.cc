@@ -9,6 +9,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "foeground/core/gray.h"
 #include "foeground/core/same_pixels.h"
 #include "foeground/core/stopwatch.h"
 
@@ -120,19 +121,29 @@ void Pipeline::Reset() {
 
 namespace {
 
-void ToGray(const cv::Mat& frame, cv::Mat* gray) {
-  if (frame.channels() == 3) {
-    cv::cvtColor(frame, *gray, cv::COLOR_BGR2GRAY);
-  } else if (frame.channels() == 4) {
-    cv::cvtColor(frame, *gray, cv::COLOR_BGRA2GRAY);
-  } else {
-    frame.copyTo(*gray);
+// ToGray into *gray, whose buffer is reused unless it is a caller's (`*given`): a gray image
+// given to Process is never written.
+void ConvertGray(const cv::Mat& frame, cv::Mat* gray, bool* given) {
+  if (*given) {
+    gray->release();
+    *given = false;
   }
+  ToGray(frame, gray);
 }
 
 }  // namespace
 
-FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, const cv::Mat& next) {
+void Pipeline::TakeGray(const cv::Mat& frame, const cv::Mat& gray) {
+  if (gray.empty()) {
+    ConvertGray(frame, &gray_, &gray_given_);
+  } else {
+    gray_ = gray;  // a header: the caller does not write it again (Process's contract)
+    gray_given_ = true;
+  }
+}
+
+FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, const cv::Mat& next,
+                              const cv::Mat& gray) {
   const Stopwatch total;
   Stopwatch watch;
   if (frame.empty() || frame.depth() != CV_8U) {
@@ -144,8 +155,14 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
                                 ", expected " + std::to_string(size_.width) + "x" +
                                 std::to_string(size_.height));
   }
+  if (!gray.empty() && (gray.type() != CV_8UC1 || gray.size() != size_)) {
+    throw std::invalid_argument("Pipeline::Process: the gray image given with frame " +
+                                std::to_string(frame_index_) +
+                                " is not 8-bit one-channel of the frame's size");
+  }
   // The previous frame's gray image is kept for dense flow; swap buffers instead of copying.
   std::swap(gray_, prev_gray_);
+  std::swap(gray_given_, prev_gray_given_);
   bool begun = false;
   if (have_ahead_) {
     have_ahead_ = false;
@@ -157,15 +174,18 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
     ahead_frame_.release();
     if (begun) {
       std::swap(gray_, ahead_gray_);
+      // ahead_gray_ now holds what gray_ held: a caller's image is not converted into.
+      if (gray_given_) ahead_gray_.release();
+      gray_given_ = false;
     } else {
       tracker_.DiscardTrack();
-      ToGray(frame, &gray_);
+      TakeGray(frame, gray);
     }
   } else {
     // The last call's detection-only task (done, or finishing after its signal; still running
     // only if that call threw while classifying).
     WaitForLookahead();
-    ToGray(frame, &gray_);
+    TakeGray(frame, gray);
   }
   const double gray_ms = watch.LapMs();
   // The last frame's feedback, before the tracker finishes this frame's tracks and detects.

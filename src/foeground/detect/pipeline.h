@@ -92,7 +92,18 @@ class Pipeline {
   // that cannot be processed (empty, another size or depth) is ignored; the next call reports it.
   // Paper mode ignores `next`: its classification is too short to overlap (measured in
   // pipeline.cc).
-  FrameResult Process(const cv::Mat& frame, PipelineTimings* timings, const cv::Mat& next);
+  //
+  //
+  // A gray image made ahead: `gray`, when not empty, is `frame`'s gray image as ToGray
+  // (core/gray.h) makes it, made on another thread (e.g. the decoding thread,
+  // PrefetchingFrameSource with make_gray), which this thread then does not convert. The results
+  // are the same as without it. It is kept, not copied, for the two calls after this one (as the
+  // pipeline keeps its own conversions): pass a buffer that is not written again. Throws
+  // std::invalid_argument for a `gray` that is not 8-bit one-channel of the frame's size. When
+  // the frame was the last call's `next`, the helper made its gray image then and `gray` is
+  // not used: with the lookahead, the conversion is already off this thread.
+  FrameResult Process(const cv::Mat& frame, PipelineTimings* timings, const cv::Mat& next,
+                      const cv::Mat& gray = cv::Mat());
   FrameResult Process(const cv::Mat& frame, PipelineTimings* timings = nullptr) {
     return Process(frame, timings, cv::Mat());
   }
@@ -109,6 +120,8 @@ class Pipeline {
   // Waits for the helper's task (detection and/or lookahead), if one runs; returns whether it
   // finished without error.
   bool WaitForLookahead();
+  // gray_ = `gray` when given (made ahead), else ToGray(frame).
+  void TakeGray(const cv::Mat& frame, const cv::Mat& gray);
 
   PipelineOptions options_;
   cv::Size size_;
@@ -116,6 +129,9 @@ class Pipeline {
   std::unique_ptr<PaperClassifier> paper_;
   std::unique_ptr<GeometricClassifier> geometric_;
   cv::Mat gray_, prev_gray_;
+  // Whether gray_ / prev_gray_ hold a caller's gray image (Process's `gray`), which is not
+  // converted into.
+  bool gray_given_ = false, prev_gray_given_ = false;
   // Lookahead: the frame given as `next` (compared with the one the next call is given) and its
   // gray image (converted on the helper thread).
   cv::Mat ahead_frame_, ahead_gray_;

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include "foeground/core/gray.h"
 #include "foeground/synth/synth.h"
 
 namespace foeground {
@@ -339,6 +340,58 @@ TEST(Pipeline, LookaheadGivesTheSameResults) {
       moving += a.Count(VectorLabel::kMoving);
     }
     EXPECT_GT(moving, 50) << DetectionModeName(mode);  // the comparison covers labels in use
+  }
+}
+
+// A gray image made ahead (Process's `gray`, as PrefetchingFrameSource's decoding thread makes
+// it) gives the results of the pipeline's own conversion, byte for byte, in both modes, with and
+// without the lookahead (which converts the next frame itself): also when some frames come
+// without one, and across a Reset(). The given images are never written (the pipeline converts
+// into buffers of its own after them), and a `gray` that is not 8-bit one-channel of the
+// frame's size is refused.
+TEST(Pipeline, GivenGrayImagesGiveTheSameResults) {
+  const synth::SynthSequence seq = SmallSequence("crossing", 20);
+  std::vector<cv::Mat> frames, grays, copies;
+  for (int f = 0; f < seq.size(); ++f) {
+    frames.push_back(seq.Render(f).image);
+    grays.emplace_back();
+    ToGray(frames.back(), &grays.back());
+    copies.push_back(grays.back().clone());
+  }
+  const cv::Mat small_gray(180, 320, CV_8UC1, cv::Scalar(90));
+  const cv::Size size(seq.camera().width, seq.camera().height);
+  for (DetectionMode mode : {DetectionMode::kGeometric, DetectionMode::kPaper}) {
+    PipelineOptions options;
+    options.mode = mode;
+    Pipeline plain(seq.camera(), 1.5, 20.0, size, options);
+    Pipeline given(seq.camera(), 1.5, 20.0, size, options);
+    Pipeline given_ahead(seq.camera(), 1.5, 20.0, size, options);
+    int moving = 0;
+    for (int f = 0; f < seq.size(); ++f) {
+      if (f == 12) {
+        plain.Reset();
+        given.Reset();
+        given_ahead.Reset();
+      }
+      // Frames 5 and 8 come without one. With the lookahead, frames 0, 7 (no lookahead at
+      // frame 6) and 12 (after the Reset) take theirs; the others were converted on the helper
+      // as the last call's `next`.
+      const cv::Mat gray = f != 5 && f != 8 ? grays[f] : cv::Mat();
+      const cv::Mat next = f + 1 < seq.size() && f != 6 ? frames[f + 1] : cv::Mat();
+      const FrameResult a = plain.Process(frames[f]);
+      const FrameResult b = given.Process(frames[f], nullptr, cv::Mat(), gray);
+      const FrameResult c = given_ahead.Process(frames[f], nullptr, next, gray);
+      EXPECT_EQ(Difference(a, b), "") << DetectionModeName(mode) << " frame " << f;
+      EXPECT_EQ(Difference(a, c), "") << DetectionModeName(mode) << " frame " << f;
+      moving += a.Count(VectorLabel::kMoving);
+    }
+    EXPECT_GT(moving, 30) << DetectionModeName(mode);  // the comparison covers labels in use
+    for (int f = 0; f < seq.size(); ++f) {
+      EXPECT_EQ(cv::countNonZero(grays[f] != copies[f]), 0) << "gray image " << f << " written";
+    }
+    Pipeline refuses(seq.camera(), 1.5, 20.0, size, options);
+    EXPECT_THROW(refuses.Process(frames[0], nullptr, cv::Mat(), small_gray), std::invalid_argument);
+    EXPECT_THROW(refuses.Process(frames[0], nullptr, cv::Mat(), frames[0]), std::invalid_argument);
   }
 }
 

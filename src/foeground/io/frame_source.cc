@@ -10,6 +10,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "foeground/core/gray.h"
 #include "foeground/core/stopwatch.h"
 #include "foeground/io/bounded_queue.h"
 
@@ -188,16 +189,18 @@ std::unique_ptr<FrameSource> FrameSource::Open(const std::string& input) {
 // its Read threw).
 struct PrefetchedFrame {
   cv::Mat frame;
+  cv::Mat gray;  // with make_gray
   bool end = false;
   int next_index = 0;  // the wrapped source's next_index() after the read
   double decode_ms = 0.0;
+  double gray_ms = 0.0;
   std::string error;
   std::exception_ptr exception;
 };
 
 struct PrefetchingFrameSource::Impl {
-  Impl(std::unique_ptr<FrameSource> s, int capacity)
-      : source(std::move(s)), queue(static_cast<size_t>(capacity)) {}
+  Impl(std::unique_ptr<FrameSource> s, int capacity, bool gray)
+      : source(std::move(s)), queue(static_cast<size_t>(capacity)), make_gray(gray) {}
 
   void Decode() {
     for (;;) {
@@ -207,6 +210,10 @@ struct PrefetchingFrameSource::Impl {
         item.end = !source->Read(&item.frame);
         item.decode_ms = watch.LapMs();
         if (item.end) item.error = source->error();
+        if (!item.end && make_gray) {
+          ToGray(item.frame, &item.gray);
+          item.gray_ms = watch.LapMs();
+        }
       } catch (...) {
         item.end = true;
         item.exception = std::current_exception();
@@ -219,11 +226,13 @@ struct PrefetchingFrameSource::Impl {
 
   std::unique_ptr<FrameSource> source;
   BoundedQueue<PrefetchedFrame> queue;
+  const bool make_gray;
   std::thread thread;
   bool ended = false;
 };
 
-PrefetchingFrameSource::PrefetchingFrameSource(std::unique_ptr<FrameSource> source, int capacity) {
+PrefetchingFrameSource::PrefetchingFrameSource(std::unique_ptr<FrameSource> source, int capacity,
+                                               bool make_gray) {
   if (!source) throw std::invalid_argument("PrefetchingFrameSource needs a source");
   if (capacity < 1) throw std::invalid_argument("PrefetchingFrameSource capacity must be >= 1");
   description_ = source->description();
@@ -231,7 +240,7 @@ PrefetchingFrameSource::PrefetchingFrameSource(std::unique_ptr<FrameSource> sour
   error_ = source->error();
   fps_ = source->fps();
   frame_count_ = source->frame_count();
-  impl_ = std::make_unique<Impl>(std::move(source), capacity);
+  impl_ = std::make_unique<Impl>(std::move(source), capacity, make_gray);
   impl_->thread = std::thread([impl = impl_.get()] { impl->Decode(); });
 }
 
@@ -242,6 +251,12 @@ PrefetchingFrameSource::~PrefetchingFrameSource() {
 }
 
 bool PrefetchingFrameSource::Read(cv::Mat* frame) {
+  cv::Mat gray;
+  return Read(frame, &gray);
+}
+
+bool PrefetchingFrameSource::Read(cv::Mat* frame, cv::Mat* gray) {
+  *gray = cv::Mat();
   if (impl_->ended) return false;
   PrefetchedFrame item;
   if (!impl_->queue.Pop(&item)) {
@@ -250,6 +265,7 @@ bool PrefetchingFrameSource::Read(cv::Mat* frame) {
   }
   next_index_ = item.next_index;
   last_decode_ms_ = item.decode_ms;
+  last_gray_ms_ = item.gray_ms;
   if (item.end) {
     impl_->ended = true;
     error_ = item.error;
@@ -257,6 +273,7 @@ bool PrefetchingFrameSource::Read(cv::Mat* frame) {
     return false;
   }
   *frame = std::move(item.frame);
+  *gray = std::move(item.gray);
   return true;
 }
 

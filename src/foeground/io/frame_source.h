@@ -59,13 +59,21 @@ cv::Mat ReadIgnoreMask(const std::string& path, cv::Size frame_size);
 // the frame where it happened (after the frames before it), and an exception thrown by the
 // wrapped source's Read rethrown by the Read that reaches it. Stopping early (destroying it
 // mid-input) stops the thread after the frame it is decoding.
+//
+// With `make_gray`, the decoding thread also makes each frame's gray image (ToGray,
+// core/gray.h), which Read(frame, gray) hands over with the frame, for Pipeline::Process to use
+// instead of converting on the processing thread (0.3 ms a frame at 1280x720 off the busiest
+// thread: docs/bench.md, "Session 34").
 class PrefetchingFrameSource : public FrameSource {
  public:
   // capacity >= 1 frames. Starts decoding at once, from the wrapped source's next frame.
-  PrefetchingFrameSource(std::unique_ptr<FrameSource> source, int capacity);
+  PrefetchingFrameSource(std::unique_ptr<FrameSource> source, int capacity, bool make_gray = false);
   ~PrefetchingFrameSource() override;
 
   bool Read(cv::Mat* frame) override;
+  // Read, and the frame's gray image: made on the decoding thread with `make_gray`, else
+  // empty. Each frame's gray image is a buffer of its own, never written again by this source.
+  bool Read(cv::Mat* frame, cv::Mat* gray);
   std::optional<double> fps() const override { return fps_; }
   std::optional<int> frame_count() const override { return frame_count_; }
   // The wrapped source's names (image lists never change, so this is safe beside decoding).
@@ -73,6 +81,9 @@ class PrefetchingFrameSource : public FrameSource {
   // Milliseconds the decoding thread spent in the wrapped source's Read for the frame the last
   // Read returned (for `foeground bench`).
   double last_decode_ms() const { return last_decode_ms_; }
+  // Milliseconds the decoding thread spent making that frame's gray image (0 without
+  // `make_gray`).
+  double last_gray_ms() const { return last_gray_ms_; }
 
  private:
   struct Impl;
@@ -80,6 +91,7 @@ class PrefetchingFrameSource : public FrameSource {
   std::optional<double> fps_;
   std::optional<int> frame_count_;
   double last_decode_ms_ = 0.0;
+  double last_gray_ms_ = 0.0;
 };
 
 // Lists the image files (by extension: png, jpg, jpeg, bmp, tif, tiff, ppm, pgm, webp) directly

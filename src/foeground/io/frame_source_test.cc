@@ -13,6 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "foeground/core/gray.h"
 #include "foeground/core/same_pixels.h"
 
 namespace foeground {
@@ -268,18 +269,49 @@ TEST(PrefetchingFrameSource, DecodesOnlyAFewFramesAheadAndStopsWhenDestroyed) {
   EXPECT_LE(reads.load(), 1 + 3 + 1);
 }
 
-// A real input through the thread: the shipped-style video round trip gives the same pixels.
+// make_gray: each frame comes with its gray image, made on the decoding thread by ToGray (what
+// the pipeline would make of it), in a buffer of its own; without it, and at the end, the gray
+// image is empty. (On real pixels: PrefetchedVideoHasTheSamePixels.)
+TEST(PrefetchingFrameSource, MakesEachFramesGrayImage) {
+  std::atomic<int> reads{0};
+  PrefetchingFrameSource src(std::make_unique<FakeSource>(4, false, &reads), 2, true);
+  cv::Mat f, g, previous;
+  for (int i = 0; i < 4; ++i) {
+    ASSERT_TRUE(src.Read(&f, &g));
+    cv::Mat expected;
+    ToGray(f, &expected);
+    ASSERT_EQ(g.type(), CV_8UC1);
+    EXPECT_EQ(cv::norm(g, expected, cv::NORM_INF), 0.0) << i;
+    EXPECT_NE(g.data, previous.data) << i;
+    EXPECT_GE(src.last_gray_ms(), 0.0);
+    previous = g;
+  }
+  EXPECT_FALSE(src.Read(&f, &g));
+  EXPECT_TRUE(g.empty());
+  PrefetchingFrameSource plain(std::make_unique<FakeSource>(2, false, &reads), 2);
+  ASSERT_TRUE(plain.Read(&f, &g));
+  EXPECT_TRUE(g.empty());
+  EXPECT_EQ(plain.last_gray_ms(), 0.0);
+}
+
+// A real input through the thread: the shipped-style video round trip gives the same pixels,
+// and the gray images made on the decoding thread are those of the frames.
 TEST_F(FrameSourceTest, PrefetchedVideoHasTheSamePixels) {
   const std::string path = WriteVideo(9, 20);
   auto direct = FrameSource::Open(path);
-  PrefetchingFrameSource prefetched(FrameSource::Open(path), 2);
-  cv::Mat a, b;
-  int n = 0;
+  PrefetchingFrameSource prefetched(FrameSource::Open(path), 2, /*make_gray=*/true);
+  cv::Mat a, b, gray, expected;
+  int n = 0, lit = 0;
   while (direct->Read(&a)) {
-    ASSERT_TRUE(prefetched.Read(&b));
+    ASSERT_TRUE(prefetched.Read(&b, &gray));
     EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
+    ToGray(a, &expected);
+    ASSERT_EQ(gray.size(), a.size());
+    EXPECT_EQ(cv::norm(gray, expected, cv::NORM_INF), 0.0);
+    lit += cv::countNonZero(gray) > 0;
     ++n;
   }
+  EXPECT_GE(lit, n - 1);  // Frame(0) may be black; the others are not
   EXPECT_FALSE(prefetched.Read(&b));
   EXPECT_EQ(prefetched.error(), direct->error());
   EXPECT_EQ(n, 9);
