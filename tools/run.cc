@@ -175,7 +175,7 @@ void Run(const RunArgs& args) {
   // with `next`). The outputs are the same bytes either way: every stage sees the same frames
   // in the same order.
   // In paper mode (no lookahead) the decoding thread also makes each frame's gray image, which
-  // Process then takes instead of converting on this thread (the same images; +2 % frames/s in
+  // Process then takes instead of converting on this thread (the same images; +1.4 % frames/s in
   // `bench`, docs/bench.md "Session 34"). Geometric mode's lookahead converts the next frame on
   // its helper already, and there the decoding thread's conversion gained nothing.
   PrefetchingFrameSource* prefetch = nullptr;
