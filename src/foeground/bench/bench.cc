@@ -306,8 +306,7 @@ BenchResult RunBench(const BenchOptions& options) {
       ++result.passes;
       if (result.frames > 0) pipeline.Reset();
     }
-    const bool use_next = options.lookahead && more && !next.starts_pass;
-    const cv::Mat ahead = use_next ? next.image : cv::Mat();
+    const cv::Mat ahead = options.lookahead && more && !next.starts_pass ? next.image : cv::Mat();
     PipelineTimings t;
     Stopwatch watch;
     const FrameResult r = pipeline.Process(current.image, &t, ahead, current.gray);

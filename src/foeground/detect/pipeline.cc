@@ -7,8 +7,6 @@
 #include <stdexcept>
 #include <vector>
 
-#include <opencv2/imgproc.hpp>
-
 #include "foeground/core/gray.h"
 #include "foeground/core/same_pixels.h"
 #include "foeground/core/stopwatch.h"
@@ -119,27 +117,16 @@ void Pipeline::Reset() {
   have_previous_ = false;
 }
 
-namespace {
-
-// ToGray into *gray, whose buffer is reused unless it is a caller's (`*given`): a gray image
-// given to Process is never written.
-void ConvertGray(const cv::Mat& frame, cv::Mat* gray, bool* given) {
-  if (*given) {
-    gray->release();
-    *given = false;
-  }
-  ToGray(frame, gray);
-}
-
-}  // namespace
-
 void Pipeline::TakeGray(const cv::Mat& frame, const cv::Mat& gray) {
-  if (gray.empty()) {
-    ConvertGray(frame, &gray_, &gray_given_);
-  } else {
+  if (!gray.empty()) {
     gray_ = gray;  // a header: the caller does not write it again (Process's contract)
     gray_given_ = true;
+    return;
   }
+  // Converted into gray_'s buffer, unless that is a caller's: a given image is never written.
+  if (gray_given_) gray_.release();
+  gray_given_ = false;
+  ToGray(frame, &gray_);
 }
 
 FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, const cv::Mat& next,

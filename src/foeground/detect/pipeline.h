@@ -93,7 +93,6 @@ class Pipeline {
   // Paper mode ignores `next`: its classification is too short to overlap (measured in
   // pipeline.cc).
   //
-  //
   // A gray image made ahead: `gray`, when not empty, is `frame`'s gray image as ToGray
   // (core/gray.h) makes it, made on another thread (e.g. the decoding thread,
   // PrefetchingFrameSource with make_gray), which this thread then does not convert. The results
