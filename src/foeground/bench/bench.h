@@ -77,9 +77,10 @@ struct BenchResult {
   bool concurrent_dense = false;
   // Per stage, over the classified frames, in order: decode (on the decoding thread when
   // pipelined), wait (pipelined only: the processing waiting for a decoded frame), resize (only
-  // with a resize), gray, tracking, detection, ego-motion, classification, dense,
-  // masks/objects, and "frame" = the work of one frame (decode + resize + Pipeline::Process),
-  // whichever thread did it.
+  // with a resize), gray (on the decoding thread when pipelined in paper mode, else in
+  // Pipeline::Process), tracking, detection, ego-motion, classification, dense, masks/objects,
+  // and "frame" = the work of one frame (decode + gray conversion made on the decoding thread +
+  // resize + Pipeline::Process), whichever thread did it.
   std::vector<StageStats> stages;
   double wall_s = 0.0;        // first decode to last result, rewinding the input included
   double frames_per_s = 0.0;  // frames / wall_s: end to end, decode included (overlapped when
