@@ -41,8 +41,6 @@ void PipelineOptions::Check() const {
   }
 }
 
-namespace {
-
 // The LK window when the options leave it to the pipeline (lk_window_px = 0): 15 px in both
 // modes, not OpenCV's 21. Geometric mode: on the synthetic scenarios (4 scenes x 3 seeds) 15 px
 // gave smaller FOE and speed errors and a higher mask and vector F-measure, for ~40 % less LK
@@ -50,13 +48,26 @@ namespace {
 // mask F 0.0876 at 21 px, 0.0874 at 15 (per scene within +-0.011), median FOE error 0.52 ->
 // 0.36 px, median speed error 20.3 % -> 19.8 %, DAVIS F 0.150 -> 0.162, and 66.7 -> 78.3
 // frames/s on the shipped clip (docs/bench.md). The paper names no window size.
-FeatureTrackerOptions TrackerOptionsFor(const PipelineOptions& options) {
+//
+// The forward-backward check's backward LK when left to the pipeline (backward_lk_levels = -1):
+// paper mode at level 0 alone, geometric mode through all lk_levels. The paper has no such check
+// (it names OpenCV's LK and nothing else); both modes keep it, because without it paper mode's
+// median FOE error on seed 1's straight, lead-vehicle, oncoming, crossing and overtake grows
+// from 0.33-0.37 px to 1.1-8.5 (straight 0.36 -> 2.0). At level 0, measured in session 35
+// (docs/bench.md): 27-scene mean mask F 0.0874 -> 0.0897, median FOE error within +0.08 px on the
+// scenes where paper mode's FOE works (stop-and-go, whose slow frames it gets tens of px wrong
+// either way, 0.65 / 1.07 / 2.42 -> 1.43 / 1.39 / 5.41 over seeds 1-3), and 140.5-140.9 ->
+// 156.1-156.6 frames/s on the shipped clip (1200 frames, CPU 12.6 -> 11.4 ms a frame). Geometric
+// mode's masks depend on its tracks far more (the same change there: 27-scene mean F 0.8549 ->
+// 0.8436), so it keeps the pyramid.
+FeatureTrackerOptions PipelineTrackerOptions(const PipelineOptions& options) {
   FeatureTrackerOptions tracker = options.tracker;
   if (tracker.lk_window_px == 0) tracker.lk_window_px = kPipelineLkWindowPx;
+  if (tracker.backward_lk_levels < 0) {
+    tracker.backward_lk_levels = options.mode == DetectionMode::kPaper ? 0 : tracker.lk_levels;
+  }
   return tracker;
 }
-
-}  // namespace
 
 std::vector<PriorityRegion> Pipeline::AttentionRegions(
     const std::vector<TrackGroup>& groups) const {
@@ -80,7 +91,7 @@ Pipeline::Pipeline(const Camera& camera, std::optional<double> camera_height_m,
                    cv::Mat ignore_mask)
     : options_(options),
       size_(image_size),
-      tracker_(TrackerOptionsFor(options), std::move(ignore_mask)) {
+      tracker_(PipelineTrackerOptions(options), std::move(ignore_mask)) {
   options_.Check();
   if (options_.mode == DetectionMode::kPaper) {
     paper_ =

@@ -66,6 +66,11 @@ struct PipelineOptions {
   void Check() const;
 };
 
+// The tracker options a Pipeline runs with: `options.tracker` with what it leaves to the
+// pipeline (lk_window_px = 0, backward_lk_levels = -1) filled in for `options.mode`
+// (pipeline.cc says why).
+FeatureTrackerOptions PipelineTrackerOptions(const PipelineOptions& options);
+
 // Frames in, one FrameResult per frame out: tracking, undistortion and classification. No I/O.
 class Pipeline {
  public:

@@ -443,6 +443,30 @@ TEST(GeometricClassifier, PreparedDenseFlowGivesTheSameResults) {
   EXPECT_GE(dense_frames, 8);  // the dense stage ran: the comparison covers it
 }
 
+// What a Pipeline fills in of the tracker options left to it: the 15 px window in both modes,
+// the backward check at level 0 in paper mode and through the pyramid in geometric mode; what the
+// caller set stays.
+TEST(Pipeline, FillsInTheTrackerOptionsLeftToIt) {
+  PipelineOptions o;
+  o.mode = DetectionMode::kPaper;
+  FeatureTrackerOptions t = PipelineTrackerOptions(o);
+  EXPECT_EQ(t.lk_window_px, kPipelineLkWindowPx);
+  EXPECT_EQ(t.backward_lk_levels, 0);
+  o.mode = DetectionMode::kGeometric;
+  t = PipelineTrackerOptions(o);
+  EXPECT_EQ(t.lk_window_px, kPipelineLkWindowPx);
+  EXPECT_EQ(t.backward_lk_levels, o.tracker.lk_levels);
+  for (const DetectionMode mode : {DetectionMode::kPaper, DetectionMode::kGeometric}) {
+    o.mode = mode;
+    o.tracker.lk_window_px = 9;
+    o.tracker.backward_lk_levels = 1;
+    t = PipelineTrackerOptions(o);
+    EXPECT_EQ(t.lk_window_px, 9);
+    EXPECT_EQ(t.backward_lk_levels, 1);
+    o.tracker = FeatureTrackerOptions();
+  }
+}
+
 TEST(Pipeline, RejectsBadAttentionOptions) {
   PipelineOptions o;
   o.attention_margin_px = -1;

@@ -103,6 +103,9 @@ void FeatureTrackerOptions::Check() const {
   if (lk_max_iterations < 1) fail("lk_max_iterations", "must be >= 1");
   if (!(lk_epsilon > 0.0)) fail("lk_epsilon", "must be > 0");
   if (!(max_forward_backward_px > 0.0)) fail("max_forward_backward_px", "must be > 0");
+  if (backward_lk_levels < -1 || backward_lk_levels > lk_levels) {
+    fail("backward_lk_levels", "must be -1 (lk_levels) or in [0, lk_levels]");
+  }
   if (!(max_patch_error > 0.0)) fail("max_patch_error", "must be > 0");
   if (border_px < 0) fail("border_px", "must be >= 0");
   if (!(min_corner_ratio >= 0.0 && min_corner_ratio <= 1.0)) {
@@ -136,6 +139,7 @@ FeatureTracker::FeatureTracker(const FeatureTrackerOptions& options, cv::Mat ign
     : options_(options), ignore_mask_(std::move(ignore_mask)) {
   options_.Check();
   if (options_.lk_window_px == 0) options_.lk_window_px = kDefaultLkWindowPx;
+  if (options_.backward_lk_levels < 0) options_.backward_lk_levels = options_.lk_levels;
   if (!ignore_mask_.empty() && ignore_mask_.type() != CV_8UC1) {
     throw std::invalid_argument("ignore mask must be an 8-bit single-channel image");
   }
@@ -248,7 +252,7 @@ void FeatureTracker::ForwardBackward() {
     // No error output: OpenCV then skips the patch-error pass, which only the forward
     // direction needs.
     TrackPyramidalLK(next_pyramid_, pyramid_, backward_from_, &backward_, &status_bw_, nullptr,
-                     window, options_.lk_levels, criteria);
+                     window, options_.backward_lk_levels, criteria);
   }
   pending_lk_ = true;
 }

@@ -70,6 +70,14 @@ struct FeatureTrackerOptions {
   // Forward-backward consistency: track t-1 -> t -> t-1 and drop tracks that do not come back
   // within this many pixels. > 0.
   double max_forward_backward_px = 1.0;
+  // Pyramid levels of that check's backward LK (OpenCV's maxLevel), -1 .. lk_levels; -1 = the
+  // caller's choice: lk_levels, except inside a Pipeline in paper mode, where it is 0 (see
+  // PipelineTrackerOptions, detect/pipeline.h). The backward pass starts where the track was, so
+  // a consistent track needs no search to come back; the coarse levels only widen how far an
+  // inconsistent one may wander before it is judged, and cost most of the pass: on the shipped
+  // clip the backward LK of 1500 tracks takes 2.5 ms (one thread) through levels 0-2 and 0.76 at
+  // level 0 alone, where it converges in ~3.5 iterations from the right start (docs/bench.md).
+  int backward_lk_levels = -1;
   // Appearance check: mean absolute intensity difference between the LK patches in t-1 and t
   // (OpenCV's LK error, 8-bit levels). Catches consistent-but-wrong matches that the
   // forward-backward test lets through (e.g. repeated texture). > 0.

@@ -137,6 +137,42 @@ TEST(FeatureTracker, ForwardBackwardRejectsUntrackable) {
   EXPECT_LT(v.size(), 30u);
 }
 
+// The backward pass at level 0 alone (paper mode's, inside a Pipeline): a consistent track comes
+// back without a search, so on a known shift the same tracks pass with the same vectors as
+// through the whole pyramid, and unrelated frames are still rejected.
+TEST(FeatureTracker, BackwardCheckAtLevelZeroKeepsConsistentTracks) {
+  const cv::Mat a = Texture(640, 360, 12);
+  FeatureTrackerOptions pyramid_options, level0_options;
+  level0_options.backward_lk_levels = 0;
+  FeatureTracker pyramid(pyramid_options), level0(level0_options);
+  pyramid.Track(a);
+  level0.Track(a);
+  for (int f = 1; f <= 3; ++f) {
+    const cv::Mat shifted = Shift(a, 2.0 * f, -1.0 * f);
+    const std::vector<FlowVector> expected = pyramid.Track(shifted);
+    const std::vector<FlowVector>& got = level0.Track(shifted);
+    ASSERT_GT(expected.size(), 1000u);
+    ASSERT_EQ(got.size(), expected.size()) << "frame " << f;
+    for (size_t i = 0; i < got.size(); ++i) {
+      EXPECT_EQ(got[i].track_id, expected[i].track_id);
+      EXPECT_EQ(got[i].p1, expected[i].p1);
+    }
+  }
+  FeatureTracker unrelated(level0_options);
+  unrelated.Track(Texture(640, 360, 4));
+  EXPECT_LT(unrelated.Track(Texture(640, 360, 5)).size(), 30u);
+
+  FeatureTrackerOptions o;
+  for (const int levels : {-1, 0, 1, o.lk_levels}) {
+    o.backward_lk_levels = levels;
+    EXPECT_NO_THROW(o.Check()) << levels;
+  }
+  for (const int levels : {-2, o.lk_levels + 1}) {
+    o.backward_lk_levels = levels;
+    EXPECT_THROW(o.Check(), std::invalid_argument) << levels;
+  }
+}
+
 TEST(FeatureTracker, PriorityRegionIsFilledDenselyOnce) {
   const cv::Mat a = Texture(640, 360, 6);
   const cv::Rect box(300, 150, 60, 50);
