@@ -152,6 +152,7 @@ void BindOptions(py::module_& m) {
       .def_readwrite("lk_max_iterations", &FeatureTrackerOptions::lk_max_iterations)
       .def_readwrite("lk_epsilon", &FeatureTrackerOptions::lk_epsilon)
       .def_readwrite("max_forward_backward_px", &FeatureTrackerOptions::max_forward_backward_px)
+      .def_readwrite("backward_lk_levels", &FeatureTrackerOptions::backward_lk_levels)
       .def_readwrite("max_patch_error", &FeatureTrackerOptions::max_patch_error)
       .def_readwrite("min_corner_ratio", &FeatureTrackerOptions::min_corner_ratio)
       .def_readwrite("priority_max_features", &FeatureTrackerOptions::priority_max_features)

@@ -49,22 +49,25 @@ void PipelineOptions::Check() const {
 // 0.36 px, median speed error 20.3 % -> 19.8 %, DAVIS F 0.150 -> 0.162, and 66.7 -> 78.3
 // frames/s on the shipped clip (docs/bench.md). The paper names no window size.
 //
-// The forward-backward check's backward LK when left to the pipeline (backward_lk_levels = -1):
-// paper mode at level 0 alone, geometric mode through all lk_levels. The paper has no such check
-// (it names OpenCV's LK and nothing else); both modes keep it, because without it paper mode's
-// median FOE error on seed 1's straight, lead-vehicle, oncoming, crossing and overtake grows
-// from 0.33-0.37 px to 1.1-8.5 (straight 0.36 -> 2.0). At level 0, measured in session 35
-// (docs/bench.md): 27-scene mean mask F 0.0874 -> 0.0897, median FOE error within +0.08 px on the
-// scenes where paper mode's FOE works (stop-and-go, whose slow frames it gets tens of px wrong
-// either way, 0.65 / 1.07 / 2.42 -> 1.43 / 1.39 / 5.41 over seeds 1-3), and 140.5-140.9 ->
-// 156.1-156.6 frames/s on the shipped clip (1200 frames, CPU 12.6 -> 11.4 ms a frame). Geometric
-// mode's masks depend on its tracks far more (the same change there: 27-scene mean F 0.8549 ->
-// 0.8436), so it keeps the pyramid.
+// The forward-backward check when left to the pipeline (backward_lk_levels = -1,
+// max_forward_backward_px = 0): geometric mode's backward LK through all lk_levels with a 1 px
+// threshold; paper mode's at level 0 alone with 0.5 px. The paper has no such check (it names
+// OpenCV's LK and nothing else); both modes keep one, because without it paper mode's median FOE
+// error on seed 1's straight, lead-vehicle, oncoming, crossing and overtake grows from
+// 0.33-0.37 px to 1.1-8.5. Paper mode's, measured in session 35 against the pyramid with 1 px
+// (docs/bench.md, "Session 35"): 154 against 141-142 frames/s on the shipped clip (1200 frames),
+// 27-scene mean mask F 0.0878 against 0.0874 (seed 1 per scene within +-0.004), median FOE errors
+// 0.36-0.41 against 0.33-0.37 px, DAVIS F 0.155 against 0.162, the FOE's spread and the speed on
+// Udacity and KITTI alike. Level 0 with 1 px let wrong road tracks through on real footage (DAVIS
+// F 0.125, Udacity's speed up to 184 km/h). Geometric mode's masks depend on its tracks far more
+// (level 0 with 1 px there: 27-scene mean F 0.8549 -> 0.8436), so it keeps the pyramid.
 FeatureTrackerOptions PipelineTrackerOptions(const PipelineOptions& options) {
   FeatureTrackerOptions tracker = options.tracker;
   if (tracker.lk_window_px == 0) tracker.lk_window_px = kPipelineLkWindowPx;
-  if (tracker.backward_lk_levels < 0) {
-    tracker.backward_lk_levels = options.mode == DetectionMode::kPaper ? 0 : tracker.lk_levels;
+  const bool paper = options.mode == DetectionMode::kPaper;
+  if (tracker.backward_lk_levels < 0) tracker.backward_lk_levels = paper ? 0 : tracker.lk_levels;
+  if (tracker.max_forward_backward_px == 0.0) {
+    tracker.max_forward_backward_px = paper ? 0.5 : kDefaultMaxForwardBackwardPx;
   }
   return tracker;
 }

@@ -444,25 +444,29 @@ TEST(GeometricClassifier, PreparedDenseFlowGivesTheSameResults) {
 }
 
 // What a Pipeline fills in of the tracker options left to it: the 15 px window in both modes,
-// the backward check at level 0 in paper mode and through the pyramid in geometric mode; what the
-// caller set stays.
+// the backward check at level 0 within 0.5 px in paper mode, through the pyramid within 1 px in
+// geometric mode; what the caller set stays.
 TEST(Pipeline, FillsInTheTrackerOptionsLeftToIt) {
   PipelineOptions o;
   o.mode = DetectionMode::kPaper;
   FeatureTrackerOptions t = PipelineTrackerOptions(o);
   EXPECT_EQ(t.lk_window_px, kPipelineLkWindowPx);
   EXPECT_EQ(t.backward_lk_levels, 0);
+  EXPECT_EQ(t.max_forward_backward_px, 0.5);
   o.mode = DetectionMode::kGeometric;
   t = PipelineTrackerOptions(o);
   EXPECT_EQ(t.lk_window_px, kPipelineLkWindowPx);
   EXPECT_EQ(t.backward_lk_levels, o.tracker.lk_levels);
+  EXPECT_EQ(t.max_forward_backward_px, kDefaultMaxForwardBackwardPx);
   for (const DetectionMode mode : {DetectionMode::kPaper, DetectionMode::kGeometric}) {
     o.mode = mode;
     o.tracker.lk_window_px = 9;
     o.tracker.backward_lk_levels = 1;
+    o.tracker.max_forward_backward_px = 2.0;
     t = PipelineTrackerOptions(o);
     EXPECT_EQ(t.lk_window_px, 9);
     EXPECT_EQ(t.backward_lk_levels, 1);
+    EXPECT_EQ(t.max_forward_backward_px, 2.0);
     o.tracker = FeatureTrackerOptions();
   }
 }

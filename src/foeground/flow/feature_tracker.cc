@@ -102,7 +102,7 @@ void FeatureTrackerOptions::Check() const {
   if (lk_levels < 0) fail("lk_levels", "must be >= 0");
   if (lk_max_iterations < 1) fail("lk_max_iterations", "must be >= 1");
   if (!(lk_epsilon > 0.0)) fail("lk_epsilon", "must be > 0");
-  if (!(max_forward_backward_px > 0.0)) fail("max_forward_backward_px", "must be > 0");
+  if (!(max_forward_backward_px >= 0.0)) fail("max_forward_backward_px", "must be >= 0");
   if (backward_lk_levels < -1 || backward_lk_levels > lk_levels) {
     fail("backward_lk_levels", "must be -1 (lk_levels) or in [0, lk_levels]");
   }
@@ -140,6 +140,9 @@ FeatureTracker::FeatureTracker(const FeatureTrackerOptions& options, cv::Mat ign
   options_.Check();
   if (options_.lk_window_px == 0) options_.lk_window_px = kDefaultLkWindowPx;
   if (options_.backward_lk_levels < 0) options_.backward_lk_levels = options_.lk_levels;
+  if (options_.max_forward_backward_px == 0.0) {
+    options_.max_forward_backward_px = kDefaultMaxForwardBackwardPx;
+  }
   if (!ignore_mask_.empty() && ignore_mask_.type() != CV_8UC1) {
     throw std::invalid_argument("ignore mask must be an 8-bit single-channel image");
   }

@@ -16,6 +16,9 @@ inline constexpr int kDefaultLkWindowPx = 21;
 // The LK window inside a Pipeline (detect/pipeline.cc), both modes:
 // FeatureTrackerOptions.lk_window_px = 0 there.
 inline constexpr int kPipelineLkWindowPx = 15;
+// The forward-backward threshold, pixels, when FeatureTrackerOptions.max_forward_backward_px = 0
+// (outside a Pipeline, and inside one in geometric mode).
+inline constexpr double kDefaultMaxForwardBackwardPx = 1.0;
 
 struct FeatureTrackerOptions {
   // Target number of live tracks over the whole image. >= 1.
@@ -68,15 +71,18 @@ struct FeatureTrackerOptions {
   int lk_max_iterations = 30;
   double lk_epsilon = 0.01;
   // Forward-backward consistency: track t-1 -> t -> t-1 and drop tracks that do not come back
-  // within this many pixels. > 0.
-  double max_forward_backward_px = 1.0;
+  // within this many pixels. >= 0; 0 = the caller's choice: kDefaultMaxForwardBackwardPx, except
+  // inside a Pipeline in paper mode, 0.5 (see backward_lk_levels).
+  double max_forward_backward_px = 0.0;
   // Pyramid levels of that check's backward LK (OpenCV's maxLevel), -1 .. lk_levels; -1 = the
   // caller's choice: lk_levels, except inside a Pipeline in paper mode, where it is 0 (see
   // PipelineTrackerOptions, detect/pipeline.h). The backward pass starts where the track was, so
-  // a consistent track needs no search to come back; the coarse levels only widen how far an
-  // inconsistent one may wander before it is judged, and cost most of the pass: on the shipped
-  // clip the backward LK of 1500 tracks takes 2.5 ms (one thread) through levels 0-2 and 0.76 at
-  // level 0 alone, where it converges in ~3.5 iterations from the right start (docs/bench.md).
+  // a consistent track needs no search to come back; the coarse levels let an inconsistent one
+  // wander farther before it is judged, and cost most of the pass: on the shipped clip the
+  // backward LK of 1500 tracks takes 2.5 ms (one thread) through levels 0-2 and 0.76 at level 0
+  // alone, where it converges in ~3.5 iterations from the right start (docs/bench.md). Held near
+  // its start, a wrong track also comes back nearer it, so at level 0 the threshold above must
+  // be tighter to reject the same tracks: 0.5 px in paper mode.
   int backward_lk_levels = -1;
   // Appearance check: mean absolute intensity difference between the LK patches in t-1 and t
   // (OpenCV's LK error, 8-bit levels). Catches consistent-but-wrong matches that the

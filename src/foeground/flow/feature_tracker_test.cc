@@ -137,16 +137,20 @@ TEST(FeatureTracker, ForwardBackwardRejectsUntrackable) {
   EXPECT_LT(v.size(), 30u);
 }
 
-// The backward pass at level 0 alone (paper mode's, inside a Pipeline): a consistent track comes
-// back without a search, so on a known shift the same tracks pass with the same vectors as
-// through the whole pyramid, and unrelated frames are still rejected.
+// The backward pass at level 0 alone (paper mode's, inside a Pipeline, there within 0.5 px): a
+// consistent track comes back without a search, so on a known shift the same tracks pass with the
+// same vectors as through the whole pyramid, and unrelated frames are still rejected. Within
+// 0.5 px a few more of them fail (LK's error on this texture), none is added.
 TEST(FeatureTracker, BackwardCheckAtLevelZeroKeepsConsistentTracks) {
   const cv::Mat a = Texture(640, 360, 12);
-  FeatureTrackerOptions pyramid_options, level0_options;
+  FeatureTrackerOptions level0_options, tight_options;
   level0_options.backward_lk_levels = 0;
-  FeatureTracker pyramid(pyramid_options), level0(level0_options);
+  tight_options.backward_lk_levels = 0;
+  tight_options.max_forward_backward_px = 0.5;
+  FeatureTracker pyramid{FeatureTrackerOptions()}, level0(level0_options), tight(tight_options);
   pyramid.Track(a);
   level0.Track(a);
+  tight.Track(a);
   for (int f = 1; f <= 3; ++f) {
     const cv::Mat shifted = Shift(a, 2.0 * f, -1.0 * f);
     const std::vector<FlowVector> expected = pyramid.Track(shifted);
@@ -157,8 +161,18 @@ TEST(FeatureTracker, BackwardCheckAtLevelZeroKeepsConsistentTracks) {
       EXPECT_EQ(got[i].track_id, expected[i].track_id);
       EXPECT_EQ(got[i].p1, expected[i].p1);
     }
+    if (f == 1) {  // later frames' new tracks differ with the tracks lost here
+      std::map<std::int64_t, Eigen::Vector2d> by_id;
+      for (const FlowVector& v : expected) by_id[v.track_id] = v.p1;
+      const std::vector<FlowVector>& kept = tight.Track(shifted);
+      EXPECT_GE(kept.size(), expected.size() * 99 / 100);
+      for (const FlowVector& v : kept) {
+        ASSERT_EQ(by_id.count(v.track_id), 1u) << v.track_id;
+        EXPECT_EQ(v.p1, by_id[v.track_id]);
+      }
+    }
   }
-  FeatureTracker unrelated(level0_options);
+  FeatureTracker unrelated(tight_options);
   unrelated.Track(Texture(640, 360, 4));
   EXPECT_LT(unrelated.Track(Texture(640, 360, 5)).size(), 30u);
 
@@ -171,6 +185,9 @@ TEST(FeatureTracker, BackwardCheckAtLevelZeroKeepsConsistentTracks) {
     o.backward_lk_levels = levels;
     EXPECT_THROW(o.Check(), std::invalid_argument) << levels;
   }
+  o = FeatureTrackerOptions();
+  o.max_forward_backward_px = -0.5;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
 }
 
 TEST(FeatureTracker, PriorityRegionIsFilledDenselyOnce) {
