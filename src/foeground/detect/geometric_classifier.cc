@@ -266,6 +266,7 @@ struct GeometricClassifier::Impl {
 
   // Objects of the previous frame, for stable ids.
   std::vector<DetectedObject> prev_objects;
+  std::vector<unsigned char> drop_label;  // Objects(): per component of the mask, not an object
   int next_object_id = 0;
 
   // Dense flow.
@@ -1885,6 +1886,8 @@ struct GeometricClassifier::Impl {
     }
     std::vector<DetectedObject> objects;
     const std::optional<double> h = Height();
+    drop_label.assign(num, 0);
+    bool dropped = false;
     for (int c = 1; c < num; ++c) {
       DetectedObject o;
       o.box = components.Bounds(c);
@@ -1908,7 +1911,11 @@ struct GeometricClassifier::Impl {
           keep = keep || IoU(o.box, p.box) > kObjectMatchIoU;
         }
       }
-      if (!keep) continue;
+      if (!keep) {
+        dropped = true;
+        drop_label[c] = 1;
+        continue;
+      }
       o.num_vectors = count[c];
       objects.push_back(o);
     }
@@ -1934,6 +1941,18 @@ struct GeometricClassifier::Impl {
     }
     prev_objects = objects;
     r->objects = std::move(objects);
+    // options.mask_objects_only: the regions that are no object leave the published mask. The
+    // labels stay as they are: the next frame carries the whole final mask.
+    if (options.mask_objects_only && dropped) {
+      const cv::Rect& b = components.box;
+      for (int y = 0; y < b.height; ++y) {
+        const int* label = components.labels.ptr<int>(y);
+        unsigned char* m = r->mask.ptr<unsigned char>(b.y + y) + b.x;
+        for (int x = 0; x < b.width; ++x) {
+          if (drop_label[label[x]]) m[x] = 0;
+        }
+      }
+    }
   }
 };
 

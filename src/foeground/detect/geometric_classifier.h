@@ -349,6 +349,17 @@ struct GeometricClassifierOptions {
   // mean 0.6078 -> 0.6079 (oncoming and stop-and-go +0.010, reverse -0.021: 7 more false
   // objects). Masks do not change. (0, 1]; 1 = off.
   double object_keep_area_fraction = 0.5;
+  // The published mask holds the objects' regions only: a region of the final mask that the two
+  // size rules above drop as no object is cleared from FrameResult::mask too, so that every
+  // foreground pixel of masks/ belongs to an object of frames.jsonl. The classifier's own state
+  // keeps the whole mask (the next frame carries its regions, carry_masks, and a region too small
+  // today may grow into an object), so tracks, labels and objects do not change. Measured in
+  // session 35 (`compare`, 27 synthetic scenes of seeds 1-3): mean mask F 0.8549 -> 0.8580, up on
+  // 19 scenes (straight 0.835 / 0.836 / 0.837 -> 0.840 / 0.854 / 0.849), down on 7, by at most
+  // 0.014 (crossing seed 2 0.786 -> 0.772: a far pedestrian that the size rules never make an
+  // object loses its mask in frames 1-7 too); DAVIS 0.633 -> 0.637; the Udacity clip's masks 1.1 %
+  // fewer pixels, KITTI's 0.6 %. false = the mask as the cut and the hole filling left it.
+  bool mask_objects_only = true;
   // A dense candidate region is kept only if this many moving tracks end in it (>= 1).
   int dense_min_tracks = 2;
   // Region growing from moving tracks: neighbouring pixels join when their dense flow differs

@@ -1003,6 +1003,43 @@ TEST(GeometricClassifier, ObjectsNearTheCameraAreSizedInMetres) {
   EXPECT_TRUE(contains(p, kinds, World::kPedestrian));
 }
 
+// mask_objects_only: the 0.25 m cube's region (no object: below 0.5 m^2) leaves the published
+// mask, the pedestrian's stays, and every foreground pixel is in an object's box; without the
+// option the cube's region is in the mask. Labels and objects are the same either way.
+TEST(GeometricClassifier, PublishedMaskHoldsOnlyItsObjects) {
+  World w(false, false, false, false, /*with_small=*/true);
+  std::vector<World::Kind> kinds;
+  GeometricClassifierOptions all = SparseOnly();
+  all.mask_objects_only = false;
+  const FrameResult only = Simulate(w, SparseOnly(), 12, 8, &kinds);
+  const FrameResult full = Simulate(w, all, 12, 8, &kinds);
+  // Mask pixels at the ends of a kind's moving tracks.
+  auto at = [&](const FrameResult& r, World::Kind kind) {
+    int n = 0;
+    for (size_t i = 0; i < kinds.size(); ++i) {
+      if (kinds[i] != kind || r.labels[i] != VectorLabel::kMoving) continue;
+      n += r.mask.at<unsigned char>(cvRound(r.vectors[i].p1.y()), cvRound(r.vectors[i].p1.x())) > 0;
+    }
+    return n;
+  };
+  ASSERT_EQ(only.labels, full.labels);
+  ASSERT_EQ(only.objects.size(), full.objects.size());
+  for (size_t k = 0; k < only.objects.size(); ++k) {
+    EXPECT_EQ(only.objects[k].box, full.objects[k].box);
+    EXPECT_EQ(only.objects[k].id, full.objects[k].id);
+  }
+  EXPECT_GT(at(full, World::kSmall), 5);
+  EXPECT_EQ(at(only, World::kSmall), 0);
+  EXPECT_GT(at(only, World::kPedestrian), 5);
+  EXPECT_EQ(at(only, World::kPedestrian), at(full, World::kPedestrian));
+  cv::Mat outside = only.mask.clone();
+  for (const DetectedObject& o : only.objects) outside(o.box).setTo(0);
+  EXPECT_EQ(cv::countNonZero(outside), 0);
+  EXPECT_GT(cv::countNonZero(full.mask), cv::countNonZero(only.mask));
+  EXPECT_EQ(cv::countNonZero(full.mask & ~only.mask),
+            cv::countNonZero(full.mask) - cv::countNonZero(only.mask));
+}
+
 // Size hysteresis (object_keep_area_fraction): the pedestrian's region shrinks when the
 // tracks on its upper half are lost (frames 9-10; at 10 km/h, so that it hardly grows as we
 // approach). Below the size a new object needs but above half of it, it stays an object, with
