@@ -336,10 +336,15 @@ struct GeometricClassifierOptions {
   // straight 0.354 -> 0.397, lead-vehicle 0.848 -> 0.982, crossing 0.267 -> 0.306, oncoming
   // 0.533 -> 0.774, overtake 0.476 -> 0.667, bumpy 0.641 -> 0.694, the others +0.005 to +0.02,
   // object recall unchanged on 8, crossing 0.263 -> 0.280; Udacity and KITTI unchanged but for
-  // fewer roadside objects on Udacity (0.38 -> 0.34 per frame). The masks do not change. (m^2 >= 0;
-  // m > 0.)
+  // fewer roadside objects on Udacity (0.38 -> 0.34 per frame). The masks did not change then;
+  // since mask_objects_only they do. The metric rule reached 40 m until session 35; at 60 m
+  // (the foot ~19 px below the horizon at the synthetic scenes' 768 px focal length and 1.5 m
+  // height) a far pedestrian of ~350 px is an object, and its mask stays: 27-scene mean mask F
+  // 0.8580 -> 0.8589 (crossing seeds 1-3 0.781 / 0.772 / 0.728 -> 0.784 / 0.788 / 0.735, no
+  // other scene changed at three decimals; 80 m the same); the Udacity clip's objects the same,
+  // KITTI one more (frame 5: the top of the car ahead, 59 m away). (m^2 >= 0; m > 0.)
   double min_object_area_m2 = 0.5;
-  double object_metric_max_distance_m = 40.0;
+  double object_metric_max_distance_m = 60.0;
   // Hysteresis on the two size rules: a region that overlaps one of the previous frame's
   // objects (box IoU > 0.2) needs only this fraction of the size a new object needs, so that
   // an object does not flicker out when its mask shrinks for a frame. On KITTI the car ahead

@@ -1001,6 +1001,12 @@ TEST(GeometricClassifier, ObjectsNearTheCameraAreSizedInMetres) {
   const FrameResult p = Simulate(w, pixels_only, 12, 8, &kinds);
   EXPECT_TRUE(contains(p, kinds, World::kSmall));
   EXPECT_TRUE(contains(p, kinds, World::kPedestrian));
+  // Beyond object_metric_max_distance_m the pixel rule decides: at 3 m the cube, 3.6 m away, is
+  // an object again.
+  GeometricClassifierOptions nearer = SparseOnly();
+  nearer.object_metric_max_distance_m = 3.0;
+  const FrameResult q = Simulate(w, nearer, 12, 8, &kinds);
+  EXPECT_TRUE(contains(q, kinds, World::kSmall));
 }
 
 // mask_objects_only: the 0.25 m cube's region (no object: below 0.5 m^2) leaves the published
