@@ -294,6 +294,7 @@ void BindOptions(py::module_& m) {
       .def_readwrite("object_metric_max_distance_m", &G::object_metric_max_distance_m)
       .def_readwrite("object_keep_area_fraction", &G::object_keep_area_fraction)
       .def_readwrite("mask_objects_only", &G::mask_objects_only)
+      .def_readwrite("min_object_moving_vectors", &G::min_object_moving_vectors)
       .def_readwrite("dense_min_tracks", &G::dense_min_tracks)
       .def_readwrite("dense_grow_flow_tolerance_px", &G::dense_grow_flow_tolerance_px)
       .def_readwrite("dense_grow_flow_tolerance_rel", &G::dense_grow_flow_tolerance_rel)

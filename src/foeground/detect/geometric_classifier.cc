@@ -178,6 +178,7 @@ void GeometricClassifierOptions::Check() const {
   if (min_object_area_px < 0) fail("min_object_area_px", "must be >= 0");
   if (!(min_object_area_m2 >= 0.0)) fail("min_object_area_m2", "must be >= 0");
   if (!(object_metric_max_distance_m > 0.0)) fail("object_metric_max_distance_m", "must be > 0");
+  if (min_object_moving_vectors < 0) fail("min_object_moving_vectors", "must be >= 0");
   if (!(object_keep_area_fraction > 0.0 && object_keep_area_fraction <= 1.0)) {
     fail("object_keep_area_fraction", "must be in (0, 1]");
   }
@@ -1892,7 +1893,11 @@ struct GeometricClassifier::Impl {
       DetectedObject o;
       o.box = components.Bounds(c);
       const std::optional<Eigen::Vector3d> foot = Foot(o.box, h);
-      if (foot) o.distance_m = foot->dot(last_plane->direction);  // along the road
+      // Along the road, ahead of the camera whichever way it travels: reversing, the direction
+      // of travel points back and the plain projection was negative (until session 35, when
+      // that also exempted every far blob of `reverse` from the metric size rule below: 2 x 2
+      // px objects "800 m away").
+      if (foot) o.distance_m = std::abs(foot->dot(last_plane->direction));
       const int area = components.Area(c);
       // The region's size as a fraction of what a new object needs (>= 1: big enough).
       double size = options.min_object_area_px == 0
@@ -1904,9 +1909,11 @@ struct GeometricClassifier::Impl {
         const double metres_per_px = foot->z() / (0.5 * (K(0, 0) + K(1, 1)));
         size = area * metres_per_px * metres_per_px / options.min_object_area_m2;
       }
-      bool keep = size >= 1.0;
+      // A region that no moving vector ends in is no object (min_object_moving_vectors).
+      bool keep = size >= 1.0 && count[c] >= options.min_object_moving_vectors;
       // A continuing object needs less (object_keep_area_fraction).
-      if (!keep && size >= options.object_keep_area_fraction) {
+      if (!keep && size >= options.object_keep_area_fraction &&
+          count[c] >= options.min_object_moving_vectors) {
         for (const DetectedObject& p : prev_objects) {
           keep = keep || IoU(o.box, p.box) > kObjectMatchIoU;
         }

@@ -345,6 +345,15 @@ struct GeometricClassifierOptions {
   // KITTI one more (frame 5: the top of the car ahead, 59 m away). (m^2 >= 0; m > 0.)
   double min_object_area_m2 = 0.5;
   double object_metric_max_distance_m = 60.0;
+  // A region is an object only if at least this many moving vectors end in it (>= 0; 0 = off).
+  // Pieces that the colour cut or the hole filling split off an object's region, and regions
+  // carried or grown where no moving track is left, held almost no true pixels: measured in
+  // session 35 on the 27 synthetic scenes, 21 objects with no moving vector held 24 true and
+  // 36932 false pixels (the largest: 4750 px of static background at 35 m while the vehicle of
+  // stop-and-go stood still). At 1: 27-scene mean mask F 0.8589 -> 0.8596 (stop-and-go seed 2
+  // 0.933 -> 0.939, reverse seeds 2 / 3 0.770 / 0.801 -> 0.777 / 0.807, no scene down), DAVIS
+  // 0.6370 -> 0.6372, the Udacity clip's and KITTI's objects the same; 2 gave 0.8597.
+  int min_object_moving_vectors = 1;
   // Hysteresis on the two size rules: a region that overlaps one of the previous frame's
   // objects (box IoU > 0.2) needs only this fraction of the size a new object needs, so that
   // an object does not flicker out when its mask shrinks for a frame. On KITTI the car ahead

@@ -1145,6 +1145,7 @@ TEST(GeometricClassifier, RejectsBadMaskOptions) {
       {"dense_support_max_px", [](O* o) { o->dense_support_max_px = -1; }},
       {"min_object_area_m2", [](O* o) { o->min_object_area_m2 = -1.0; }},
       {"object_metric_max_distance_m", [](O* o) { o->object_metric_max_distance_m = 0.0; }},
+      {"min_object_moving_vectors", [](O* o) { o->min_object_moving_vectors = -1; }},
       {"object_keep_area_fraction", [](O* o) { o->object_keep_area_fraction = 0.0; }},
       {"object_keep_area_fraction", [](O* o) { o->object_keep_area_fraction = 1.5; }},
       {"max_foe_sigma_px", [](O* o) { o->max_foe_sigma_px = 0.0; }},

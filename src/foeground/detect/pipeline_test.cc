@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <future>
+#include <limits>
 #include <string>
 #include <thread>
 #include <vector>
@@ -20,6 +21,8 @@ struct Coverage {
   int tracks_on_objects = 0;  // flow vectors ending on a moving object, all frames
   int most_vectors = 0;       // the most flow vectors in one frame
   long true_positive = 0, predicted = 0, truth = 0;  // mask pixels
+  int objects_with_distance = 0;                     // objects with a distance_m, all frames
+  double min_distance_m = std::numeric_limits<double>::infinity();  // their smallest
   double F() const {
     return predicted + truth > 0 ? 2.0 * true_positive / static_cast<double>(predicted + truth)
                                  : 0.0;
@@ -37,6 +40,11 @@ Coverage RunPipeline(const synth::SynthSequence& seq, const PipelineOptions& opt
     const synth::SynthFrame frame = seq.Render(f);
     const FrameResult r = pipeline.Process(frame.image);
     c.most_vectors = std::max(c.most_vectors, static_cast<int>(r.vectors.size()));
+    for (const DetectedObject& o : r.objects) {
+      if (!o.distance_m) continue;
+      ++c.objects_with_distance;
+      c.min_distance_m = std::min(c.min_distance_m, *o.distance_m);
+    }
     for (const FlowVector& v : r.vectors) {
       const cv::Point p(cvRound(v.p1.x()), cvRound(v.p1.y()));
       if (p.x >= 0 && p.y >= 0 && p.x < frame.object_ids.cols && p.y < frame.object_ids.rows &&
@@ -101,6 +109,9 @@ TEST(Pipeline, ReversingKeepsTheTrackCountBounded) {
               with.most_vectors, without.most_vectors, with.F(), without.F());
   EXPECT_LT(with.most_vectors, 0.7 * without.most_vectors);
   EXPECT_GE(with.F(), without.F() - 0.02);
+  // Objects are ahead of the camera whichever way it travels: their distance is positive.
+  EXPECT_GT(with.objects_with_distance, 10);
+  EXPECT_GT(with.min_distance_m, 0.0);
 }
 
 // Dense region growing with a flow tolerance relative to the seed's flow: an oncoming car comes
