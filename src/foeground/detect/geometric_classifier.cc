@@ -1909,13 +1909,16 @@ struct GeometricClassifier::Impl {
         const double metres_per_px = foot->z() / (0.5 * (K(0, 0) + K(1, 1)));
         size = area * metres_per_px * metres_per_px / options.min_object_area_m2;
       }
-      // A region that no moving vector ends in is no object (min_object_moving_vectors).
-      bool keep = size >= 1.0 && count[c] >= options.min_object_moving_vectors;
-      // A continuing object needs less (object_keep_area_fraction).
-      if (!keep && size >= options.object_keep_area_fraction &&
-          count[c] >= options.min_object_moving_vectors) {
-        for (const DetectedObject& p : prev_objects) {
-          keep = keep || IoU(o.box, p.box) > kObjectMatchIoU;
+      // A region that no moving vector ends in is no object, whatever its size
+      // (min_object_moving_vectors); a continuing object needs less size than a new one
+      // (object_keep_area_fraction).
+      bool keep = false;
+      if (count[c] >= options.min_object_moving_vectors) {
+        keep = size >= 1.0;
+        if (!keep && size >= options.object_keep_area_fraction) {
+          for (const DetectedObject& p : prev_objects) {
+            keep = keep || IoU(o.box, p.box) > kObjectMatchIoU;
+          }
         }
       }
       if (!keep) {

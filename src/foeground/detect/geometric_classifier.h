@@ -372,8 +372,8 @@ struct GeometricClassifierOptions {
   // 19 scenes (straight 0.835 / 0.836 / 0.837 -> 0.840 / 0.854 / 0.849), down on 7, by at most
   // 0.014 (crossing seed 2 0.786 -> 0.772: a far pedestrian that the size rules never make an
   // object loses its mask in frames 1-7 too; at object_metric_max_distance_m 60 it is one); DAVIS
-  // 0.633 -> 0.637; the Udacity clip's masks 1.1 %
-  // fewer pixels, KITTI's 0.6 %. false = the mask as the cut and the hole filling left it.
+  // 0.633 -> 0.637; the Udacity clip's masks 1.1 % fewer pixels, KITTI's 0.6 %. false = the mask
+  // as the cut and the hole filling left it.
   bool mask_objects_only = true;
   // A dense candidate region is kept only if this many moving tracks end in it (>= 1).
   int dense_min_tracks = 2;

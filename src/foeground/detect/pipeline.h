@@ -67,9 +67,8 @@ struct PipelineOptions {
 };
 
 // The tracker options a Pipeline runs with: `options.tracker` with what it leaves to the
-// pipeline (lk_window_px = 0, backward_lk_levels = -1,
-// max_forward_backward_px = 0) filled in for `options.mode`
-// (pipeline.cc says why).
+// pipeline (lk_window_px = 0, backward_lk_levels = -1, max_forward_backward_px = 0) filled in
+// for `options.mode` (pipeline.cc says why).
 FeatureTrackerOptions PipelineTrackerOptions(const PipelineOptions& options);
 
 // Frames in, one FrameResult per frame out: tracking, undistortion and classification. No I/O.
