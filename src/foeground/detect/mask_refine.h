@@ -23,8 +23,18 @@ struct MaskRefineOptions {
   // The box around a region: its bounding box grown by margin_px + margin_fraction x its larger
   // side on every side (pixels; >= 1 and >= 0). The box's outermost pixels are fixed background;
   // the rest may change label, and supplies the background histogram.
+  // 0.15, not 0.25: the background histogram holds less of what lies farther from the object;
+  // DAVIS mask F rises steadily as the margin shrinks (0.35 / 0.25 / 0.2 / 0.15 / 0.1 / 0.05:
+  // 0.631 / 0.637 / 0.637 / 0.646 / 0.659 / 0.665) while the 27 synthetic scenes' mean scatters
+  // without a trend down to 0.1 and then falls (0.8512 / 0.8596 / 0.8560 / 0.8638 / 0.8599 /
+  // 0.8526; 0.13 and 0.17: 0.8534, 0.8639). The scatter, +-0.005 for small changes of any
+  // mask setting, is the masks' feedback (carried regions, the tracker's attention): at 0.13
+  // the near oncoming car's cabin, which only the cut reaches (no track on it), was lost at
+  // frame 19 and not regained. With 0.15 the Udacity clip's two cars ahead are two objects in
+  // frame 1 (one before) and KITTI's oncoming car is an object in frame 19 too
+  // (docs/compare.md, "Session 36").
   int margin_px = 2;
-  double margin_fraction = 0.25;
+  double margin_fraction = 0.15;
   // Weight of the boundary cost between 4-neighbours of equal colour, relative to the data
   // term's log-likelihoods (nats). GrabCut's gamma. > 0.
   double smoothness = 50.0;

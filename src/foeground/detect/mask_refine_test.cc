@@ -185,12 +185,13 @@ TEST(RefineMaskByAppearance, RegionPriorKeepsPixelsOfAmbiguousColour) {
 TEST(RefineMaskByAppearance, LargeBoxesAreCutAtReducedResolution) {
   // The region's box (the 220 x 140 px halo grown by a quarter of its larger side, clipped to
   // the frame) is cut at most 2000 px: factor 7 (the report says), so the outline may be off
-  // by a few pixels all round.
+  // by a few pixels all round. The margin is set: the factor follows from it.
   const cv::Rect big(60, 60, 200, 120);
   const Scene s = MakeScene(kSize, big, {40, 40, 200}, {230, 200, 160}, {90, 90, 90}, 5);
   cv::Mat halo;
   cv::dilate(s.object, halo, cv::getStructuringElement(cv::MORPH_ELLIPSE, {21, 21}));
   MaskRefineOptions options;
+  options.margin_fraction = 0.25;
   options.max_box_px = 2000;
   options.max_frame_px = 2000;
   MaskRefineScratch scratch;

@@ -227,12 +227,16 @@ TEST(Pipeline, CarriedMasksFollowANearCarLeavingTheImage) {
 // parked car in, and as the car leaves the image the carried region took the parked car along
 // onto the buildings. Measured here: false pixels farther than 10 px from any object in frames
 // 55-59 10.1k vs 21.5k without the veto, mask F 0.8646 vs 0.8568 (frames 10-59, outline bands
-// not scored); asserted with room: a third fewer such false pixels, F not lower.
+// not scored); asserted with room: a third fewer such false pixels, F not lower. With the colour
+// cut's box margin of session 36 (0.15 of the region's side) the region no longer takes the
+// parked car in here (the veto finds nothing to leave behind: 8307 far false pixels either way),
+// so the test cuts with the former margin, 0.25, which reproduces the case.
 TEST(Pipeline, CarriedMasksLeaveBehindWhatTheirStaticTracksSayIsBackground) {
   synth::SynthOptions so;
   so.scenario = "oncoming";
   const synth::SynthSequence seq(so);
   PipelineOptions on;
+  on.geometric.refine.margin_fraction = 0.25;
   PipelineOptions no_veto = on;
   no_veto.geometric.carry_veto_radius_px = 0.0;
   long far_false[2] = {0, 0};
