@@ -31,8 +31,9 @@ struct MaskRefineOptions {
   // mask setting, is the masks' feedback (carried regions, the tracker's attention): at 0.13
   // the near oncoming car's cabin, which only the cut reaches (no track on it), was lost at
   // frame 19 and not regained. With 0.15 the Udacity clip's two cars ahead are two objects in
-  // frame 1 (one before) and KITTI's oncoming car is an object in frame 19 too
-  // (docs/compare.md, "Session 36").
+  // frame 1 (one before) and KITTI's oncoming car is an object in frame 19 too. Session 22 had
+  // tried 0.15 on the synthetic scenes alone (+0.003, within the scatter) and kept 0.25; the
+  // real clips decide it (docs/compare.md, "Session 36").
   int margin_px = 2;
   double margin_fraction = 0.15;
   // Weight of the boundary cost between 4-neighbours of equal colour, relative to the data
