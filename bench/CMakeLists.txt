@@ -7,6 +7,7 @@
 #   rotation_estimator_bench.cc  pure-rotation RANSAC (stationary test) vs n
 #   feature_tracker_bench.cc     one Track() call (pyramid, LK, detection) on the shipped clip
 #   min_eigen_bench.cc           the corner response per detection cell, ours vs OpenCV
+#   area_resize_bench.cc         area reduction of a frame to a quarter, ours vs OpenCV
 #   pyramidal_lk_bench.cc        pyramidal LK on a frame pair of the shipped clip, ours vs OpenCV
 #   mask_ops_bench.cc            connected components of sparse masks, ours (runs) vs OpenCV
 #   allocator_policy_bench.cc    no benchmark: the tool's allocator policy for all of them

@@ -1,4 +1,5 @@
-target_sources(foeground PRIVATE camera.cc gray.cc malloc_policy.cc max_flow.cc one_line.cc worker_thread.cc)
+target_sources(foeground PRIVATE area_resize.cc camera.cc gray.cc malloc_policy.cc max_flow.cc one_line.cc worker_thread.cc)
+foeground_test(core_area_resize_test area_resize_test.cc)
 foeground_test(core_camera_test camera_test.cc)
 foeground_test(core_gray_test gray_test.cc)
 foeground_test(core_malloc_policy_test malloc_policy_test.cc)

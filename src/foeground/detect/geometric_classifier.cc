@@ -14,6 +14,7 @@
 #include <Eigen/LU>
 #include <opencv2/imgproc.hpp>
 
+#include "foeground/core/area_resize.h"
 #include "foeground/core/neighbor_grid.h"
 #include "foeground/core/stopwatch.h"
 #include "foeground/detect/mask_ops.h"
@@ -287,6 +288,10 @@ struct GeometricClassifier::Impl {
   // The texture's working buffers, one set for both DenseInputs (PrepareDense runs one at a
   // time): about 60 bytes a dense pixel, 7.8 MB at 1920x1080.
   MinEigenScratch texture_scratch;
+  // The frames' reduction to the dense size (PrepareDense; OpenCV's INTER_AREA pixels, faster
+  // at non-integer factors: core/area_resize.h), and the sparse mask's (on the calling thread,
+  // concurrently with PrepareDense: its own tables).
+  AreaResizer dense_resizer, mask_resizer;
   double dense_flow_ms = 0.0;      // dense_in's making, for the report
   bool dense_flow_inline = false;  // made by Dense() itself (not prepared ahead)
   cv::Mat zmap, moving_small, grown;
@@ -1256,7 +1261,7 @@ struct GeometricClassifier::Impl {
         // up to 1280x720 was 3.3 of the masks stage's 15 ms). Mask F as with the full-resolution
         // dilation (mean over the 9 synthetic scenes 0.787 vs 0.786, DAVIS 0.588 vs 0.589); a
         // block set by any of its pixels (max-pooling) lost 0.013 on DAVIS.
-        cv::resize(sparse, sparse_small, small_size, 0, 0, cv::INTER_AREA);
+        mask_resizer.Resize(sparse, small_size, &sparse_small);
         cv::threshold(sparse_small, sparse_small, 127, 255, cv::THRESH_BINARY);
         const int reach =
             std::max(1, static_cast<int>(std::lround(options.dense_support_px * small_size.width /
@@ -1839,8 +1844,8 @@ struct GeometricClassifier::Impl {
     if (!options.dense || prev_gray.size() != size || gray.size() != size) return;
     const Stopwatch watch;
     DenseInputs& d = dense_next;
-    cv::resize(prev_gray, d.prev_small, small_size, 0, 0, cv::INTER_AREA);
-    cv::resize(gray, d.cur_small, small_size, 0, 0, cv::INTER_AREA);
+    dense_resizer.Resize(prev_gray, small_size, &d.prev_small);
+    dense_resizer.Resize(gray, small_size, &d.cur_small);
     // DIS refines a flow given to it of the right size and type: the last one used, copied so
     // that a pair prepared and then not used leaves the sequence of flows unchanged.
     dense_in.flow.copyTo(d.flow);
