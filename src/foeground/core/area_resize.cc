@@ -56,8 +56,7 @@ void AreaResizer::Resize(const cv::Mat& src, cv::Size size, cv::Mat* dst) {
   }
   if (x_.src != src.cols || x_.dst != size.width) Build(src.cols, size.width, &x_);
   if (y_.src != src.rows || y_.dst != size.height) Build(src.rows, size.height, &y_);
-  // `src` may be `*dst`'s buffer only if sizes differ, which they do here; a separate output is
-  // made anyway when they share data.
+  // `dst` may be `src` itself: the output then goes to a buffer of its own.
   cv::Mat out;
   if (dst->data == src.data) {
     out.create(size, CV_8UC1);

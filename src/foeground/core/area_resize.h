@@ -21,7 +21,8 @@ namespace foeground {
 // object for the sizes of the last call.
 class AreaResizer {
  public:
-  // `dst` is (re)allocated to `size` (each side >= 1 and <= src's), CV_8UC1.
+  // `dst` is (re)allocated to `size` (each side >= 1), of src's type; std::invalid_argument on
+  // an empty `src` or size. `dst` may be `src`.
   void Resize(const cv::Mat& src, cv::Size size, cv::Mat* dst);
 
  private:
