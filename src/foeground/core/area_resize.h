@@ -24,6 +24,10 @@ class AreaResizer {
   // `dst` is (re)allocated to `size` (each side >= 1), of src's type; std::invalid_argument on
   // an empty `src` or size. `dst` may be `src`.
   void Resize(const cv::Mat& src, cv::Size size, cv::Mat* dst);
+  // The same pixels, for a `src` that is zero outside `nonzero` (not checked): only the output
+  // pixels whose taps reach into it are computed, the others are set to zero. A mask of a few
+  // objects' discs and hulls is the use (GeometricClassifier's dense support, each frame).
+  void Resize(const cv::Mat& src, const cv::Rect& nonzero, cv::Size size, cv::Mat* dst);
 
  private:
   // One axis's taps: output index i takes sources first[i] .. first[i] + count[i] - 1 with
@@ -34,6 +38,9 @@ class AreaResizer {
     std::vector<float> weight;
   };
   static void Build(int src_size, int dst_size, Axis* axis);
+  // The output indices [*begin, *end) whose taps reach into the sources [lo, hi).
+  static void Reach(const Axis& axis, int lo, int hi, int* begin, int* end);
+  void ResizeTaps(const cv::Mat& src, const cv::Rect& nonzero, cv::Size size, cv::Mat* dst);
 
   Axis x_, y_;
   std::vector<float> row_, sum_;

@@ -60,6 +60,57 @@ TEST(AreaResizer, SamePixelsAsOpenCvInterArea) {
   EXPECT_EQ(cv::norm(same, theirs, cv::NORM_INF), 0.0);
 }
 
+// With the region outside which the image is zero, the same pixels again: at non-integer and
+// integer factors, regions at the image's edges, of one pixel, empty, and a region larger than
+// the image (clipped). A binary mask of discs, as the dense support reduces, and random levels.
+TEST(AreaResizer, RegionHintGivesTheSamePixels) {
+  std::mt19937 rng(5);
+  const cv::Size cases[][2] = {{{854, 480}, {213, 120}}, {{1280, 720}, {320, 180}},
+                               {{960, 540}, {240, 135}}, {{1242, 375}, {310, 93}},
+                               {{101, 67}, {33, 22}},    {{100, 100}, {99, 7}}};
+  std::uniform_int_distribution<int> coord(0, 1 << 20);
+  AreaResizer resizer;
+  for (const auto& c : cases) {
+    const cv::Size size = c[0];
+    std::vector<cv::Rect> regions = {{0, 0, 1, 1},
+                                     {size.width - 1, size.height - 1, 1, 1},
+                                     {0, 0, 0, 0},
+                                     {-5, -5, size.width + 10, size.height + 10},
+                                     {0, size.height / 3, size.width, 7},
+                                     {size.width / 2, 0, 3, size.height}};
+    for (int k = 0; k < 20; ++k) {
+      const int x = coord(rng) % size.width, y = coord(rng) % size.height;
+      regions.emplace_back(x, y, 1 + coord(rng) % (size.width - x),
+                           1 + coord(rng) % (size.height - y));
+    }
+    for (const cv::Rect& region : regions) {
+      for (int binary = 0; binary < 2; ++binary) {
+        cv::Mat src = cv::Mat::zeros(size, CV_8UC1);
+        const cv::Rect inside = region & cv::Rect(cv::Point(), size);
+        if (!inside.empty()) {
+          if (binary) {
+            // Drawn into the region's own header: clipped to it.
+            cv::Mat sub = src(inside);
+            cv::circle(sub, {inside.width / 2, inside.height / 2},
+                       std::max(1, std::min(inside.width, inside.height) / 2 + 2), 255, cv::FILLED);
+          } else {
+            RandomImage(inside.size(), &rng).copyTo(src(inside));
+          }
+        }
+        cv::Mat ours, theirs;
+        resizer.Resize(src, region, c[1], &ours);
+        cv::resize(src, theirs, c[1], 0, 0, cv::INTER_AREA);
+        ASSERT_EQ(ours.size(), c[1]);
+        ASSERT_EQ(ours.type(), CV_8UC1);
+        EXPECT_EQ(cv::norm(ours, theirs, cv::NORM_INF), 0.0)
+            << size.width << "x" << size.height << " -> " << c[1].width << "x" << c[1].height
+            << ", region " << region.x << "," << region.y << " " << region.width << "x"
+            << region.height << (binary ? " (disc)" : " (random)");
+      }
+    }
+  }
+}
+
 TEST(AreaResizer, RejectsEmptyInput) {
   AreaResizer resizer;
   cv::Mat out;
