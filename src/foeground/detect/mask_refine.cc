@@ -406,8 +406,9 @@ void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& 
       if (factor == 1) {
         for (int x = 0; x < box.width; ++x) out[x] |= cut[x] ? 255 : 0;
       } else {
-        for (int x = 0; x < box.width; ++x) {
-          if (cut[x / factor]) out[x] = 255;
+        // Block by block: the last one clipped to the box.
+        for (int xs = 0, x = 0; xs < w; ++xs, x += factor) {
+          if (cut[xs]) std::fill(out + x, out + std::min(x + factor, box.width), 255);
         }
       }
     }
