@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <functional>
 #include <iterator>
 #include <limits>
@@ -306,6 +307,7 @@ struct GeometricClassifier::Impl {
   // Full-resolution scratch images reused across frames: a fresh multi-megabyte cv::Mat per
   // frame costs page faults and zeroing (the label image alone is 4 bytes per pixel).
   cv::Mat sparse, sparse_small, support;
+  cv::Rect sparse_bounds;  // holds every set pixel of `sparse` (FillTrackClusters)
   MaskRefineScratch refine_scratch;
   OutlineTrackScratch outline_scratch;
   std::vector<size_t> outline_candidates, outline_background;
@@ -1215,6 +1217,7 @@ struct GeometricClassifier::Impl {
     // Masks and objects.
     sparse.create(size, CV_8UC1);
     sparse.setTo(0);
+    sparse_bounds = cv::Rect();
     wide_support.clear();
     wide_points.clear();
     std::vector<cv::Point> moving_points;
@@ -1228,6 +1231,30 @@ struct GeometricClassifier::Impl {
     // translation is observable; the shapes are not collected otherwise.
     const bool collect_wide = options.dense && options.dense_support_px > 0 && !ego.stationary &&
                               !unobservable && options.dense_support_flow_fraction > 0.0;
+    // The colour cut's seeds (used only with dense masks and the refinement) need the labels and
+    // the images alone: found while the helper may still be making the dense flow.
+    const bool may_refine = options.dense && options.refine_masks && scored && !gray.empty() &&
+                            gray.size() == size && prev_gray.size() == size;
+    if (may_refine) {
+      refine_background.clear();
+      outline_candidates.clear();
+      outline_background.clear();
+      for (size_t i = 0; i < n; ++i) {
+        if (r.labels[i] == VectorLabel::kMoving) outline_candidates.push_back(i);
+        if (r.labels[i] != VectorLabel::kStatic) continue;
+        outline_background.push_back(i);
+        refine_background.emplace_back(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
+      }
+      // The moving tracks the cut fixes as foreground: not the outline tracks, which sit on
+      // the background beside an object (options.outline).
+      FindOutlineTracks(prev_gray, gray, vectors, outline_candidates, outline_background,
+                        options.outline, &outline_scratch, &outline);
+      refine_seeds.clear();
+      for (size_t i : outline_candidates) {
+        if (outline[i]) continue;
+        refine_seeds.emplace_back(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
+      }
+    }
     rep.timings.masks_ms = watch.LapMs();
     // Dense first: the groups' bridges (cluster_bridge_factor) look at its texture map.
     await();
@@ -1241,12 +1268,41 @@ struct GeometricClassifier::Impl {
       rep.timings.dense_flow_ms = dense_flow_ms;
       if (dense_flow_inline) rep.timings.dense_ms -= dense_flow_ms;
     }
-    FillTrackClusters(vectors, d, evidences, r.labels, !unobservable, collect_wide, p0,
-                      scored && !ego.stationary ? ego.foe : std::nullopt, have_dense,
-                      &rep.track_groups);
+    auto clusters = [&] {
+      FillTrackClusters(vectors, d, evidences, r.labels, !unobservable, collect_wide, p0,
+                        scored && !ego.stationary ? ego.foe : std::nullopt, have_dense,
+                        &rep.track_groups);
+    };
+    if (have_dense) {
+      // The tracks' discs and hulls (FillTrackClusters: `sparse`, the groups, the wide support)
+      // and the dense regions (FuseDense: `moving_small`) read the same inputs and write
+      // buffers of their own: made on two threads at once. No exception may leave a parallel
+      // body: each task keeps its own, rethrown below.
+      std::exception_ptr errors[2];
+      cv::parallel_for_(
+          cv::Range(0, 2),
+          [&](const cv::Range& range) {
+            for (int k = range.start; k < range.end; ++k) {
+              try {
+                if (k == 0) {
+                  clusters();
+                } else {
+                  FuseDense(moving_points, grows);
+                }
+              } catch (...) {
+                errors[k] = std::current_exception();
+              }
+            }
+          },
+          2);
+      for (const std::exception_ptr& e : errors) {
+        if (e) std::rethrow_exception(e);
+      }
+    } else {
+      clusters();
+    }
     rep.timings.masks_ms += watch.LapMs();
     if (have_dense) {
-      FuseDense(moving_points, grows);
       // A camera that truly stands still has reliable dense flow (the stop-and-go scene loses
       // mask F 0.540 -> 0.495 with the support); one whose translation is unobservable still
       // has parallax, and DIS spreads it (DAVIS: 0.34 -> 0.46 with the support).
@@ -1261,7 +1317,7 @@ struct GeometricClassifier::Impl {
         // up to 1280x720 was 3.3 of the masks stage's 15 ms). Mask F as with the full-resolution
         // dilation (mean over the 9 synthetic scenes 0.787 vs 0.786, DAVIS 0.588 vs 0.589); a
         // block set by any of its pixels (max-pooling) lost 0.013 on DAVIS.
-        mask_resizer.Resize(sparse, small_size, &sparse_small);
+        mask_resizer.Resize(sparse, sparse_bounds, small_size, &sparse_small);
         cv::threshold(sparse_small, sparse_small, 127, 255, cv::THRESH_BINARY);
         const int reach =
             std::max(1, static_cast<int>(std::lround(options.dense_support_px * small_size.width /
@@ -1283,25 +1339,7 @@ struct GeometricClassifier::Impl {
       CarryMasks(vectors, d, r.labels, &r.mask);
     }
     if (have_dense && options.refine_masks) {
-      std::vector<cv::Point>& static_points = refine_background;
-      static_points.clear();
-      outline_candidates.clear();
-      outline_background.clear();
-      for (size_t i = 0; i < n; ++i) {
-        if (r.labels[i] == VectorLabel::kMoving) outline_candidates.push_back(i);
-        if (r.labels[i] != VectorLabel::kStatic) continue;
-        outline_background.push_back(i);
-        static_points.emplace_back(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
-      }
-      // The moving tracks the cut fixes as foreground: not the outline tracks, which sit on
-      // the background beside an object (options.outline).
-      FindOutlineTracks(prev_gray, gray, vectors, outline_candidates, outline_background,
-                        options.outline, &outline_scratch, &outline);
-      refine_seeds.clear();
-      for (size_t i : outline_candidates) {
-        if (outline[i]) continue;
-        refine_seeds.emplace_back(cvRound(vectors[i].p1.x()), cvRound(vectors[i].p1.y()));
-      }
+      const std::vector<cv::Point>& static_points = refine_background;
       const bool colour = image.type() == CV_8UC3 && image.size() == gray.size();
       // Where the translation is unobservable, the regions come from a background homography's
       // residual, which parallax produces too, and are no evidence to hold pixels against their
@@ -1592,6 +1630,10 @@ struct GeometricClassifier::Impl {
         for (const cv::Point& p : points) cv::circle(sparse, p, radius, 255, cv::FILLED);
       }
       if (hulled) cv::fillConvexPoly(sparse, hull, 255);
+      // The discs' and the hull's pixels, with a pixel to spare for the rasterisation.
+      const cv::Rect box = cv::boundingRect(points);
+      const int pad = std::max(radius, 0) + 1;
+      sparse_bounds |= cv::Rect(box.tl() - cv::Point(pad, pad), box.br() + cv::Point(pad, pad));
     }
   }
 
