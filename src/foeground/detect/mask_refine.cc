@@ -1,6 +1,7 @@
 #include "foeground/detect/mask_refine.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <exception>
 #include <opencv2/imgproc.hpp>
@@ -375,20 +376,27 @@ void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& 
   // No exception may leave a parallel body: each region keeps its own, rethrown below.
   s.errors.assign(num, nullptr);
   s.written.assign(num, 0);
+  // Each worker takes the next region in that order when it is done with its last (greedy
+  // list scheduling, largest first): the cut's time is then at most the largest region's plus
+  // the work that remained when it began.
+  std::atomic<int> next{0};
+  const int workers = std::clamp(cv::getNumThreads(), 1, num);
   cv::parallel_for_(
-      cv::Range(0, num),
+      cv::Range(0, workers),
       [&](const cv::Range& range) {
-        for (int k = range.start; k < range.end; ++k) {
-          const int r = s.order[k];
-          try {
-            s.written[r] = CutRegion(ctx, s.regions[r].label, s.regions[r].box, s.regions[r].factor,
-                                     &s.cuts[r]);
-          } catch (...) {
-            s.errors[r] = std::current_exception();
+        for (int w = range.start; w < range.end; ++w) {
+          for (int k = next++; k < num; k = next++) {
+            const int r = s.order[k];
+            try {
+              s.written[r] = CutRegion(ctx, s.regions[r].label, s.regions[r].box,
+                                       s.regions[r].factor, &s.cuts[r]);
+            } catch (...) {
+              s.errors[r] = std::current_exception();
+            }
           }
         }
       },
-      num);
+      workers);
   for (const std::exception_ptr& e : s.errors) {
     if (e) std::rethrow_exception(e);
   }
