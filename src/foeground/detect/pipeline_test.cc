@@ -358,6 +358,38 @@ TEST(Pipeline, LookaheadGivesTheSameResults) {
   }
 }
 
+// OpenCV's worker threads change no result: the parallel parts (the tracker's cells and LK, the
+// colour cut's regions handed out as workers free up, the tracks' discs and hulls made beside
+// the dense regions) give the results of one thread, byte for byte, with dense refined masks.
+TEST(Pipeline, ThreadCountGivesTheSameResults) {
+  const synth::SynthSequence seq = SmallSequence("crossing", 24);
+  std::vector<cv::Mat> frames;
+  for (int f = 0; f < seq.size(); ++f) frames.push_back(seq.Render(f).image);
+  const cv::Size size(seq.camera().width, seq.camera().height);
+  const int threads = cv::getNumThreads();
+  PipelineOptions options;
+  std::vector<FrameResult> one;
+  cv::setNumThreads(1);
+  {
+    Pipeline pipeline(seq.camera(), 1.5, 20.0, size, options);
+    for (const cv::Mat& frame : frames) one.push_back(pipeline.Process(frame));
+  }
+  cv::setNumThreads(4);
+  int moving = 0, mask_px = 0;
+  {
+    Pipeline pipeline(seq.camera(), 1.5, 20.0, size, options);
+    for (int f = 0; f < seq.size(); ++f) {
+      const FrameResult r = pipeline.Process(frames[f]);
+      EXPECT_EQ(Difference(one[f], r), "") << "frame " << f;
+      moving += r.Count(VectorLabel::kMoving);
+      mask_px += cv::countNonZero(r.mask);
+    }
+  }
+  cv::setNumThreads(threads);
+  EXPECT_GT(moving, 50);     // the comparison covers labels in use
+  EXPECT_GT(mask_px, 5000);  // ... and masks that the cut has shaped
+}
+
 // A gray image made ahead (Process's `gray`, as PrefetchingFrameSource's decoding thread makes
 // it) gives the results of the pipeline's own conversion, byte for byte, in both modes, with and
 // without the lookahead (which converts the next frame itself): also when some frames come
