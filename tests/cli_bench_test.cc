@@ -38,6 +38,11 @@ TEST(CliBench, PrintsEveryStageAndWritesJson) {
         << stage << "\n"
         << r.stdout_text;
   }
+  // The parts of tracking, indented under it.
+  EXPECT_NE(r.stdout_text.find("\ntracking "), std::string::npos) << r.stdout_text;
+  EXPECT_LT(r.stdout_text.find("\ntracking "), r.stdout_text.find("\n  pyramid ")) << r.stdout_text;
+  EXPECT_LT(r.stdout_text.find("\n  pyramid "), r.stdout_text.find("\n  LK ")) << r.stdout_text;
+  EXPECT_NE(r.stdout_text.find("\n  LK "), std::string::npos) << r.stdout_text;
   EXPECT_NE(r.stdout_text.find("frames/s"), std::string::npos) << r.stdout_text;
   EXPECT_NE(r.stdout_text.find("peak resident memory"), std::string::npos) << r.stdout_text;
 
@@ -70,6 +75,8 @@ TEST(CliBench, PrintsEveryStageAndWritesJson) {
     EXPECT_GE(s.at("p95_ms").get<double>(), 0.0) << stage;
   }
   EXPECT_GT(run["stages"]["tracking"]["mean_ms"].get<double>(), 0.0);
+  EXPECT_GT(run["stages"]["pyramid"]["mean_ms"].get<double>(), 0.0);
+  EXPECT_GT(run["stages"]["LK"]["mean_ms"].get<double>(), 0.0);
   EXPECT_GT(run["stages"]["dense"]["mean_ms"].get<double>(), 0.0);
   EXPECT_GT(run["stages"]["dense flow"]["mean_ms"].get<double>(), 0.0);
   EXPECT_EQ(run.at("concurrent_dense"), true);

@@ -30,8 +30,8 @@ std::string SizeText(cv::Size size) {
 
 // Per-frame samples of every stage, in the order the tables print them.
 struct Samples {
-  std::vector<double> decode, wait, resize, gray, tracking, detection, ego, classification,
-      dense_flow, dense, masks, frame;
+  std::vector<double> decode, wait, resize, gray, tracking, pyramid, lk, detection, ego,
+      classification, dense_flow, dense, masks, frame;
 };
 
 StageStats Stats(const std::string& name, const std::vector<double>& ms) {
@@ -328,6 +328,8 @@ BenchResult RunBench(const BenchOptions& options) {
     // Wherever it was made: on the decoding thread (pipelined) or in Process.
     samples.gray.push_back(done.gray_ms + t.gray_ms);
     samples.tracking.push_back(t.tracking_ms);
+    samples.pyramid.push_back(t.pyramid_ms);
+    samples.lk.push_back(t.lk_ms);
     samples.detection.push_back(t.detection_ms);
     samples.ego.push_back(t.ego_motion_ms);
     samples.classification.push_back(t.classification_ms);
@@ -347,6 +349,8 @@ BenchResult RunBench(const BenchOptions& options) {
   if (resize) result.stages.push_back(Stats("resize", samples.resize));
   result.stages.push_back(Stats("gray", samples.gray));
   result.stages.push_back(Stats("tracking", samples.tracking));
+  result.stages.push_back(Stats("pyramid", samples.pyramid));
+  result.stages.push_back(Stats("LK", samples.lk));
   result.stages.push_back(Stats("detection", samples.detection));
   result.stages.push_back(Stats("ego-motion", samples.ego));
   result.stages.push_back(Stats("classification", samples.classification));
@@ -422,7 +426,9 @@ std::string FormatBenchResult(const BenchResult& r) {
       << (r.concurrent_dense ? ", concurrent dense flow" : "") << "\n";
   out << Pad("stage", 16) << PadLeft("mean ms", 10) << PadLeft("p95 ms", 10) << "\n";
   for (const StageStats& s : r.stages) {
-    out << Pad(s.name, 16) << PadLeft(Format("%.3f", s.mean_ms), 10)
+    // The parts of "tracking", indented under it.
+    const bool part = s.name == "pyramid" || s.name == "LK";
+    out << Pad((part ? "  " : "") + s.name, 16) << PadLeft(Format("%.3f", s.mean_ms), 10)
         << PadLeft(Format("%.3f", s.p95_ms), 10) << "\n";
   }
   out << "end to end: " << Format("%.1f", r.frames_per_s) << " frames/s (" << r.frames

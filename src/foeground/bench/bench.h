@@ -78,7 +78,9 @@ struct BenchResult {
   // Per stage, over the classified frames, in order: decode (on the decoding thread when
   // pipelined), wait (pipelined only: the processing waiting for a decoded frame), resize (only
   // with a resize), gray (on the decoding thread when pipelined in paper mode, else in
-  // Pipeline::Process), tracking, detection, ego-motion, classification, dense, masks/objects,
+  // Pipeline::Process), tracking (= pyramid + LK, each also a stage of its own: the new frame's
+  // image pyramid; the tracks' LK there and back with its checks), detection, ego-motion,
+  // classification, dense flow, dense, masks/objects,
   // and "frame" = the work of one frame (decode + gray conversion made on the decoding thread +
   // resize + Pipeline::Process), whichever thread did it.
   std::vector<StageStats> stages;

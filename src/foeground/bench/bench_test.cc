@@ -132,9 +132,20 @@ TEST_F(RunBenchTest, LoopsTheInputAndReportsEveryStage) {
   }
   // Pipelined by default: decoding on its own thread, and the wait for it as a stage.
   EXPECT_TRUE(r.pipelined);
-  EXPECT_EQ(names, (std::vector<std::string>{"decode", "wait", "gray", "tracking", "detection",
-                                             "ego-motion", "classification", "dense flow", "dense",
-                                             "masks/objects", "frame"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"decode", "wait", "gray", "tracking", "pyramid", "LK",
+                                             "detection", "ego-motion", "classification",
+                                             "dense flow", "dense", "masks/objects", "frame"}));
+  // Tracking is its two parts, frame by frame (sums of the same samples; means to rounding).
+  const auto stage = [&](const std::string& name) {
+    for (const StageStats& s : r.stages) {
+      if (s.name == name) return s;
+    }
+    ADD_FAILURE() << "no stage " << name;
+    return StageStats();
+  };
+  EXPECT_NEAR(stage("tracking").mean_ms, stage("pyramid").mean_ms + stage("LK").mean_ms, 1e-9);
+  EXPECT_GT(stage("pyramid").mean_ms, 0.0);
+  EXPECT_GT(stage("LK").mean_ms, 0.0);
   EXPECT_GT(r.frames_per_s, 0.0);
   EXPECT_GT(r.peak_rss_mb, 1.0);
   EXPECT_GT(r.mean_vectors, 10.0);

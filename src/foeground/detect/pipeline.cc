@@ -299,6 +299,8 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
   if (timings) {
     timings->gray_ms = gray_ms;
     timings->tracking_ms = tracker.pyramid_ms + tracker.lk_ms;
+    timings->pyramid_ms = tracker.pyramid_ms;
+    timings->lk_ms = tracker.lk_ms;
     timings->detection_ms = tracker.detect_ms;
     timings->ego_motion_ms = classifier.ego_motion_ms;
     timings->classification_ms = classifier.classification_ms;

@@ -24,8 +24,12 @@ struct ClassifierTimings {
 struct PipelineTimings {
   // Colour to grayscale conversion.
   double gray_ms = 0.0;
-  // Image pyramid and forward-backward pyramidal LK.
+  // Image pyramid and forward-backward pyramidal LK: tracking_ms = pyramid_ms + lk_ms.
   double tracking_ms = 0.0;
+  // The new frame's image pyramid (with its gradients; FeatureTracker's BeginTrack).
+  double pyramid_ms = 0.0;
+  // The tracks' LK from the last frame to this one and back, and the checks on them.
+  double lk_ms = 0.0;
   // Feature detection topping up the grid. With PipelineOptions.concurrent_detection (the
   // default) it runs on the helper thread during the classifier's stages, which it overlaps.
   double detection_ms = 0.0;
