@@ -98,6 +98,37 @@ TEST(CliBench, NoRefine) {
       << r.stdout_text;
 }
 
+// --write: run's outputs written and timed (the stage "write"); a directory that already holds
+// results needs --overwrite, as for `run --out`; --overwrite and --no-video need --write, and
+// --write excludes --sweep (exit 2 each).
+TEST(CliBench, WritesRunsOutputsWhenAsked) {
+  const fs::path out =
+      fs::temp_directory_path() / ("foeground_bench_write_" + std::to_string(getpid()));
+  fs::remove_all(out);
+  const std::string base =
+      "bench " + kSample + "/test_video.mp4 --calib " + kSample + "/calib.yaml --frames 4 ";
+  CommandResult r = RunCli(base + "--no-video --write " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  EXPECT_NE(r.stdout_text.find("\nwrite "), std::string::npos) << r.stdout_text;
+  EXPECT_NE(r.stdout_text.find("outputs written to " + out.string()), std::string::npos)
+      << r.stdout_text;
+  EXPECT_TRUE(fs::exists(out / "frames.jsonl"));
+  EXPECT_TRUE(fs::exists(out / "vectors.csv"));
+  EXPECT_TRUE(fs::exists(out / "masks" / "000003.png"));
+  EXPECT_FALSE(fs::exists(out / "overlay.mp4"));
+  r = RunCli(base + "--write " + out.string());
+  EXPECT_EQ(r.exit_code, 2) << r.stderr_text;  // results there, no --overwrite
+  EXPECT_NE(r.stderr_text.find("--overwrite"), std::string::npos) << r.stderr_text;
+  r = RunCli(base + "--write " + out.string() + " --overwrite");
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  EXPECT_TRUE(fs::exists(out / "overlay.mp4"));
+  fs::remove_all(out);
+  EXPECT_EQ(RunCli(base + "--overwrite").exit_code, 2);
+  EXPECT_EQ(RunCli(base + "--no-video").exit_code, 2);
+  EXPECT_EQ(RunCli(base + "--sweep --write " + out.string()).exit_code, 2);
+  EXPECT_FALSE(fs::exists(out));
+}
+
 TEST(CliBench, ExitCodes) {
   EXPECT_EQ(RunCli("bench " + kSample + "/test_video.mp4 --mode bogus").exit_code, 2);
   EXPECT_EQ(RunCli("bench " + kSample + "/test_video.mp4 --mode paper --no-dense").exit_code, 2);

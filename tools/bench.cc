@@ -1,6 +1,6 @@
 // `foeground bench`: per-stage timing, frames/s and peak memory of the pipeline on an input,
-// without writing outputs; --sweep times it against the number of features and the resolution
-// (docs/bench.md).
+// without writing outputs (unless --write); --sweep times it against the number of features and
+// the resolution (docs/bench.md).
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -11,6 +11,7 @@
 #include "foeground/bench/bench.h"
 #include "foeground/io/atomic_file.h"
 #include "tools/commands.h"
+#include "tools/output_dir.h"
 
 namespace foeground::tools {
 namespace {
@@ -27,6 +28,8 @@ struct BenchArgs {
   bool serial_dense = false;
   std::string resize;
   std::string json;
+  bool overwrite = false;
+  bool no_video = false;
 };
 
 // "WxH" -> size; UsageError otherwise.
@@ -65,7 +68,15 @@ void Bench(BenchArgs& args) {
     if (args.sweep) throw UsageError("--resize and --sweep exclude each other");
     o.resize = ParseSize(args.resize);
   }
+  if (o.write_dir.empty() && (args.overwrite || args.no_video)) {
+    throw UsageError("--overwrite and --no-video apply to --write only");
+  }
+  if (!o.write_dir.empty() && args.sweep) {
+    throw UsageError("--write and --sweep exclude each other");
+  }
+  o.write_video = !args.no_video;
   o.Check();  // std::invalid_argument -> exit 2
+  if (!o.write_dir.empty()) PrepareOutputDirectory(o.write_dir, args.overwrite);
   const bench::MachineInfo before = bench::GetMachineInfo();
   std::cout << bench::FormatMachine(before);
   nlohmann::json report;
@@ -92,7 +103,8 @@ void Bench(BenchArgs& args) {
 void RegisterBench(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "bench", "Time the detector per stage (frames/s, peak memory) without writing outputs");
+      "bench",
+      "Time the detector per stage (frames/s, peak memory), writing no outputs unless --write");
   cmd->footer(
       "Examples:\n"
       "  foeground bench data/udacity-highway/test_video.mp4 \\\n"
@@ -141,6 +153,10 @@ void RegisterBench(CLI::App& app) {
   cmd->add_flag("--sweep", args->sweep,
                 "Time vs max features (250..4000) and vs resolution (640x360..1920x1080)");
   cmd->add_option("--json", args->json, "Also write the figures as JSON (docs/bench.md)");
+  cmd->add_option("--write", args->options.write_dir,
+                  "Also write run's outputs into this directory, timed as the stage 'write'");
+  cmd->add_flag("--overwrite", args->overwrite, "With --write: replace the results already there");
+  cmd->add_flag("--no-video", args->no_video, "With --write: no overlay.mp4");
   cmd->callback([args]() { Bench(*args); });
 }
 

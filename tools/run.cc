@@ -6,7 +6,6 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
-#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -20,6 +19,7 @@
 #include "foeground/io/frame_source.h"
 #include "foeground/io/run_writer.h"
 #include "tools/commands.h"
+#include "tools/output_dir.h"
 #include "tools/progress.h"
 
 namespace foeground::tools {
@@ -81,27 +81,6 @@ struct RunArgs {
 // threads busy through the jitter of single frames (a slow keyframe, a slow PNG) while holding
 // at most a handful of frames in memory (about 6 MB each at 1920x1080).
 constexpr int kPipelineQueueFrames = 2;
-
-// Refuses to mix a new run with an old one: an output directory that already holds results needs
-// --overwrite, which removes exactly the files a run writes (nothing else in the directory).
-void PrepareOutputDirectory(const std::string& out, bool overwrite) {
-  namespace fs = std::filesystem;
-  static const char* const kOutputs[] = {"frames.jsonl", "vectors.csv", "tracks.csv",
-                                         "overlay.mp4",  "masks",       "overlay"};
-  std::error_code ec;
-  if (!fs::exists(out, ec)) return;
-  if (!fs::is_directory(out, ec)) throw UsageError(out + ": exists and is not a directory");
-  bool has_results = false;
-  for (const char* name : kOutputs) has_results = has_results || fs::exists(fs::path(out) / name);
-  if (!has_results) return;
-  if (!overwrite) throw UsageError(out + ": already holds results (use --overwrite)");
-  for (const char* name : kOutputs) {
-    fs::remove_all(fs::path(out) / name, ec);
-    if (ec)
-      throw std::runtime_error((fs::path(out) / name).string() +
-                               ": cannot remove: " + ec.message());
-  }
-}
 
 void Run(const RunArgs& args) {
   // Argument errors first (exit 2), before any file is touched.

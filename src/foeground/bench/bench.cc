@@ -20,6 +20,7 @@
 #include "foeground/estimators/statistics.h"
 #include "foeground/io/calibration.h"
 #include "foeground/io/frame_source.h"
+#include "foeground/io/run_writer.h"
 
 namespace foeground::bench {
 namespace {
@@ -31,7 +32,7 @@ std::string SizeText(cv::Size size) {
 // Per-frame samples of every stage, in the order the tables print them.
 struct Samples {
   std::vector<double> decode, wait, resize, gray, tracking, pyramid, lk, detection, ego,
-      classification, dense_flow, dense, masks, frame;
+      classification, dense_flow, dense, masks, write, frame;
 };
 
 StageStats Stats(const std::string& name, const std::vector<double>& ms) {
@@ -229,6 +230,19 @@ BenchResult RunBench(const BenchOptions& options) {
   }
 
   Pipeline pipeline(camera, height, fps, result.size, options.pipeline, ignore);
+  // The outputs, written as `foeground run` writes them (tools/run.cc).
+  std::unique_ptr<RunWriter> writer;
+  if (!options.write_dir.empty()) {
+    RunWriterOptions w;
+    w.write_video = options.write_video;
+    w.video_fps = fps.value_or(25.0);
+    w.mode = result.mode;
+    w.queue_frames = options.pipeline_decode ? 2 : 0;
+    writer = std::make_unique<RunWriter>(options.write_dir, result.size, w);
+    result.write_dir = options.write_dir;
+  }
+  // The classified frames' ordinals (0 = the first frame processed), to find their write times.
+  std::vector<int> classified_ordinals;
   result.peak_rss_is_per_run = ResetPeakRss();
 
   Samples samples;
@@ -309,19 +323,24 @@ BenchResult RunBench(const BenchOptions& options) {
     const cv::Mat ahead = options.lookahead && more && !next.starts_pass ? next.image : cv::Mat();
     PipelineTimings t;
     Stopwatch watch;
-    const FrameResult r = pipeline.Process(current.image, &t, ahead, current.gray);
+    FrameResult r = pipeline.Process(current.image, &t, ahead, current.gray);
     // The work of this frame: its own decode, gray conversion and resize (done one iteration
     // earlier when read ahead, and the first two on the decoding thread when pipelined) and its
-    // processing; the next frame's read is the next frame's.
+    // processing; the next frame's read is the next frame's. Its writing is added below, once
+    // the writer has written it.
     const double frame_ms = current.decode_ms + current.gray_ms + current.resize_ms + watch.LapMs();
+    const size_t num_vectors = r.vectors.size();
+    // A frame the reader does not write again (a new buffer per read; resizing allocates).
+    if (writer) writer->Write(current.image, std::move(r));
     ++result.frames;
     const Input done = current;
     if (more) std::swap(current, next);
     // Frames without a previous frame skip classification: their stage times would only dilute
     // the per-stage figures. They still count in the end-to-end rate.
     if (!t.classified) continue;
+    classified_ordinals.push_back(result.frames - 1);
     ++result.classified_frames;
-    vectors += static_cast<double>(r.vectors.size());
+    vectors += static_cast<double>(num_vectors);
     samples.decode.push_back(done.decode_ms);
     samples.wait.push_back(done.wait_ms);
     samples.resize.push_back(done.resize_ms);
@@ -337,6 +356,17 @@ BenchResult RunBench(const BenchOptions& options) {
     samples.dense.push_back(t.dense_ms);
     samples.masks.push_back(t.masks_ms);
     samples.frame.push_back(frame_ms);
+  }
+  // Written, flushed, checked and renamed into place: part of the run, as in `foeground run`.
+  if (writer) {
+    writer->Finish();
+    const std::vector<double>& w = writer->frame_write_ms();
+    for (size_t k = 0; k < classified_ordinals.size(); ++k) {
+      const size_t ordinal = static_cast<size_t>(classified_ordinals[k]);
+      const double ms = ordinal < w.size() ? w[ordinal] : 0.0;
+      samples.write.push_back(ms);
+      samples.frame[k] += ms;
+    }
   }
   result.wall_s = wall.ElapsedMs() / 1000.0;
   result.frames_per_s = result.wall_s > 0.0 ? result.frames / result.wall_s : 0.0;
@@ -357,6 +387,7 @@ BenchResult RunBench(const BenchOptions& options) {
   result.stages.push_back(Stats("dense flow", samples.dense_flow));
   result.stages.push_back(Stats("dense", samples.dense));
   result.stages.push_back(Stats("masks/objects", samples.masks));
+  if (writer) result.stages.push_back(Stats("write", samples.write));
   result.stages.push_back(Stats("frame", samples.frame));
   return result;
 }
@@ -370,13 +401,16 @@ std::vector<cv::Size> DefaultSweepSizes() {
 std::vector<SweepRow> RunSweep(const BenchOptions& options, const std::vector<int>& features,
                                const std::vector<cv::Size>& sizes) {
   std::vector<SweepRow> rows;
+  // The rows write nothing: one directory cannot hold the outputs of several runs.
+  BenchOptions base = options;
+  base.write_dir.clear();
   for (int n : features) {
-    BenchOptions o = options;
+    BenchOptions o = base;
     o.pipeline.tracker.max_features = n;
     rows.push_back({"features", RunBench(o)});
   }
   for (const cv::Size& size : sizes) {
-    BenchOptions o = options;
+    BenchOptions o = base;
     o.resize = size;
     rows.push_back({"resolution", RunBench(o)});
   }
@@ -423,7 +457,8 @@ std::string FormatBenchResult(const BenchResult& r) {
       << (r.pipelined ? ", decoding on its own thread" : ", not pipelined")
       << (r.lookahead ? ", lookahead tracking" : "")
       << (r.concurrent_detection ? ", concurrent detection" : "")
-      << (r.concurrent_dense ? ", concurrent dense flow" : "") << "\n";
+      << (r.concurrent_dense ? ", concurrent dense flow" : "")
+      << (r.write_dir.empty() ? "" : ", outputs written to " + r.write_dir) << "\n";
   out << Pad("stage", 16) << PadLeft("mean ms", 10) << PadLeft("p95 ms", 10) << "\n";
   for (const StageStats& s : r.stages) {
     // The parts of "tracking", indented under it.
@@ -486,28 +521,30 @@ nlohmann::json BenchResultToJson(const BenchResult& r) {
   for (const StageStats& s : r.stages) {
     stages[s.name] = {{"mean_ms", s.mean_ms}, {"p95_ms", s.p95_ms}};
   }
-  return {{"input", r.input},
-          {"mode", r.mode},
-          {"dense", r.dense},
-          {"refine", r.refine},
-          {"size", {r.size.width, r.size.height}},
-          {"native_size", {r.native_size.width, r.native_size.height}},
-          {"max_features", r.max_features},
-          {"frames", r.frames},
-          {"classified_frames", r.classified_frames},
-          {"passes", r.passes},
-          {"opencv_threads", r.opencv_threads},
-          {"pipelined", r.pipelined},
-          {"lookahead", r.lookahead},
-          {"concurrent_detection", r.concurrent_detection},
-          {"concurrent_dense", r.concurrent_dense},
-          {"stages", stages},
-          {"wall_s", r.wall_s},
-          {"frames_per_s", r.frames_per_s},
-          {"cpu_ms_per_frame", r.cpu_ms_per_frame},
-          {"mean_vectors", r.mean_vectors},
-          {"peak_rss_mb", r.peak_rss_mb},
-          {"peak_rss_is_per_run", r.peak_rss_is_per_run}};
+  return {
+      {"input", r.input},
+      {"mode", r.mode},
+      {"dense", r.dense},
+      {"refine", r.refine},
+      {"size", {r.size.width, r.size.height}},
+      {"native_size", {r.native_size.width, r.native_size.height}},
+      {"max_features", r.max_features},
+      {"frames", r.frames},
+      {"classified_frames", r.classified_frames},
+      {"passes", r.passes},
+      {"opencv_threads", r.opencv_threads},
+      {"pipelined", r.pipelined},
+      {"lookahead", r.lookahead},
+      {"concurrent_detection", r.concurrent_detection},
+      {"concurrent_dense", r.concurrent_dense},
+      {"write_dir", r.write_dir.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.write_dir)},
+      {"stages", stages},
+      {"wall_s", r.wall_s},
+      {"frames_per_s", r.frames_per_s},
+      {"cpu_ms_per_frame", r.cpu_ms_per_frame},
+      {"mean_vectors", r.mean_vectors},
+      {"peak_rss_mb", r.peak_rss_mb},
+      {"peak_rss_is_per_run", r.peak_rss_is_per_run}};
 }
 
 nlohmann::json BenchReportToJson(const BenchResult* run, const std::vector<SweepRow>* sweep,

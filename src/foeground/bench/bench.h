@@ -43,6 +43,12 @@ struct BenchOptions {
   // `next`), as `foeground run` does; the same results either way. Geometric mode only
   // (Pipeline::Process ignores `next` in paper mode).
   bool lookahead = true;
+  // Also write the outputs that `foeground run` writes (frames.jsonl, vectors.csv, masks/,
+  // overlay.mp4 unless write_video is false) into this directory, as `run` does (on a writer
+  // thread of their own, two frames queued, when pipeline_decode; else on the processing
+  // thread), and time it as the stage "write". Empty = nothing written.
+  std::string write_dir;
+  bool write_video = true;
 
   // Throws std::invalid_argument naming the field.
   void Check() const;
@@ -69,6 +75,7 @@ struct BenchResult {
   int opencv_threads = 0;     // cv::getNumThreads() during the run
   bool pipelined = false;     // decoding on its own thread (BenchOptions.pipeline_decode)
   bool lookahead = false;     // BenchOptions.lookahead, in geometric mode
+  std::string write_dir;      // BenchOptions.write_dir: outputs written there (empty: none)
   // New features detected on the helper thread during classification
   // (PipelineOptions.concurrent_detection).
   bool concurrent_detection = false;
@@ -80,7 +87,8 @@ struct BenchResult {
   // with a resize), gray (on the decoding thread when pipelined in paper mode, else in
   // Pipeline::Process), tracking (= pyramid + LK, each also a stage of its own: the new frame's
   // image pyramid; the tracks' LK there and back with its checks), detection, ego-motion,
-  // classification, dense flow, dense, masks/objects,
+  // classification, dense flow, dense, masks/objects, write (only with write_dir: one frame's
+  // outputs, on the writer thread when pipelined),
   // and "frame" = the work of one frame (decode + gray conversion made on the decoding thread +
   // resize + Pipeline::Process), whichever thread did it.
   std::vector<StageStats> stages;
@@ -107,7 +115,8 @@ struct SweepRow {
 };
 
 // The feature sweep: `options` at each max_features in `features`, native size. The
-// resolution sweep: `options` at each size in `sizes`, default max_features of `options`.
+// resolution sweep: `options` at each size in `sizes`, default max_features of `options`. The
+// rows write no outputs (BenchOptions.write_dir is ignored).
 std::vector<SweepRow> RunSweep(const BenchOptions& options, const std::vector<int>& features,
                                const std::vector<cv::Size>& sizes);
 

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -171,6 +172,48 @@ TEST_F(RunBenchTest, DecodesInlineWithoutPipelining) {
   EXPECT_EQ(r.classified_frames, 7);
   EXPECT_EQ(r.stages[0].name, "decode");
   EXPECT_EQ(r.stages[1].name, "gray");
+}
+
+// With a directory to write to, `run`'s outputs are written (every frame: the masks, the
+// frames.jsonl line of each frame after the first, the vectors) and timed as the stage "write",
+// on the writer thread when pipelined and on the processing thread when not; the sweep's rows
+// write nothing.
+TEST_F(RunBenchTest, WritesRunsOutputsWhenAsked) {
+  for (bool pipelined : {true, false}) {
+    SCOPED_TRACE(pipelined);
+    const fs::path out = dir_ / (pipelined ? "out_pipelined" : "out_inline");
+    BenchOptions o;
+    o.input = dir_.string();
+    o.frames = 6;  // 4 frames: passes of 4 and 2
+    o.pipeline_decode = pipelined;
+    o.write_dir = out.string();
+    o.write_video = !pipelined;  // the video in one of the two
+    const BenchResult r = RunBench(o);
+    EXPECT_EQ(r.write_dir, out.string());
+    ASSERT_GE(r.stages.size(), 2u);
+    EXPECT_EQ(r.stages[r.stages.size() - 2].name, "write");  // before "frame"
+    EXPECT_GT(r.stages[r.stages.size() - 2].mean_ms, 0.0);
+    std::ifstream frames(out / "frames.jsonl");
+    int lines = 0;
+    for (std::string line; std::getline(frames, line);) ++lines;
+    EXPECT_EQ(lines, 5);  // frame indices 1-5 (the second pass goes on counting)
+    int masks = 0;
+    for (const auto& entry : fs::directory_iterator(out / "masks"))
+      masks += entry.is_regular_file();
+    EXPECT_EQ(masks, 6);
+    EXPECT_TRUE(fs::exists(out / "vectors.csv"));
+    EXPECT_EQ(fs::exists(out / "overlay.mp4"), !pipelined);
+    EXPECT_EQ(BenchResultToJson(r).at("write_dir"), out.string());
+  }
+  BenchOptions o;
+  o.input = dir_.string();
+  o.frames = 3;
+  o.write_dir = (dir_ / "sweep").string();
+  const std::vector<SweepRow> rows = RunSweep(o, {100}, {});
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_TRUE(rows[0].result.write_dir.empty());
+  EXPECT_FALSE(fs::exists(dir_ / "sweep"));
+  EXPECT_TRUE(BenchResultToJson(rows[0].result).at("write_dir").is_null());
 }
 
 TEST_F(RunBenchTest, ResizesAndSweeps) {

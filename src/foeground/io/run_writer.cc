@@ -13,6 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "foeground/core/stopwatch.h"
 #include "foeground/io/atomic_file.h"
 
 namespace foeground {
@@ -245,6 +246,12 @@ void RunWriter::Write(const cv::Mat& frame, FrameResult&& result) {
 }
 
 void RunWriter::WriteNow(const cv::Mat& frame, const FrameResult& r) {
+  const Stopwatch watch;
+  WriteFrame(frame, r);
+  frame_write_ms_.push_back(watch.ElapsedMs());
+}
+
+void RunWriter::WriteFrame(const cv::Mat& frame, const FrameResult& r) {
   if (r.frame_index > 0) frames_ << FrameResultToJson(r, options_.mode).dump() << '\n';
   // Coordinates in the shortest form that reads back as the same double: `foeground classify`
   // on these tracks then sees bit-identical vectors and reproduces the labels exactly (with

@@ -76,6 +76,11 @@ class RunWriter {
   // std::runtime_error on a write failure.
   void Finish();
 
+  // How long writing each frame took (its frames.jsonl line, vectors.csv rows, mask, overlay
+  // frame), milliseconds, in the order written: on the writer thread when there is one. Read it
+  // after Finish() (the writer thread then is done with it).
+  const std::vector<double>& frame_write_ms() const { return frame_write_ms_; }
+
  private:
   struct Job {
     cv::Mat frame;
@@ -84,7 +89,9 @@ class RunWriter {
   std::string Path(const std::string& name) const;
   void CheckStreams() const;
   void CheckVideo() const;
+  // WriteFrame, timed into frame_write_ms_.
   void WriteNow(const cv::Mat& frame, const FrameResult& result);
+  void WriteFrame(const cv::Mat& frame, const FrameResult& result);
   void WriterLoop();
   // Rethrows the writer thread's failure, if any.
   void ThrowIfFailed();
@@ -110,6 +117,7 @@ class RunWriter {
   std::unique_ptr<BoundedQueue<Job>> queue_;
   std::thread thread_;
   std::exception_ptr failure_;
+  std::vector<double> frame_write_ms_;
 };
 
 }  // namespace foeground

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -45,8 +46,8 @@ class RunWriterTest : public ::testing::Test {
     fs::remove_all(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
-  // Writes 8 frames with queue_frames = queue into dir_/name.
-  void WriteRun(const std::string& name, int queue) {
+  // Writes 8 frames with queue_frames = queue into dir_/name; returns the per-frame write times.
+  std::vector<double> WriteRun(const std::string& name, int queue) {
     RunWriterOptions o;
     o.write_video = false;
     o.queue_frames = queue;
@@ -56,14 +57,22 @@ class RunWriterTest : public ::testing::Test {
       writer.Write(frame, Result(i));
     }
     writer.Finish();
+    return writer.frame_write_ms();
   }
   fs::path dir_;
 };
 
-// The writer thread writes the same bytes as writing on the caller's thread.
+// The writer thread writes the same bytes as writing on the caller's thread, and either times
+// every frame it writes.
 TEST_F(RunWriterTest, WriterThreadWritesTheSameFiles) {
-  WriteRun("direct", 0);
-  WriteRun("threaded", 2);
+  for (int queue : {0, 2}) {
+    const std::vector<double> ms = WriteRun(queue == 0 ? "direct" : "threaded", queue);
+    ASSERT_EQ(ms.size(), 8u) << queue;
+    for (double t : ms) {
+      EXPECT_GT(t, 0.0) << queue;  // a mask PNG written each time
+      EXPECT_LT(t, 10000.0) << queue;
+    }
+  }
   for (const char* f : {"frames.jsonl", "vectors.csv", "masks/000000.png", "masks/000007.png"}) {
     SCOPED_TRACE(f);
     const std::string a = ReadText(dir_ / "direct" / f);
