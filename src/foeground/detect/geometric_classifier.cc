@@ -286,6 +286,10 @@ struct GeometricClassifier::Impl {
   DenseInputs dense_in;    // the pair being classified; dense_in.flow seeds DIS's next call
   DenseInputs dense_next;  // PrepareDense's, taken by the next Dense() of that pair
   bool dense_next_ready = false;
+  // The last PrepareDense's current image, reduced, and its buffer: the next pair's previous
+  // image when the caller says it is the same (PrepareDense's prev_is_last).
+  cv::Mat last_cur_small;
+  const unsigned char* last_cur_data = nullptr;
   // The texture's working buffers, one set for both DenseInputs (PrepareDense runs one at a
   // time): about 60 bytes a dense pixel, 7.8 MB at 1920x1080.
   MinEigenScratch texture_scratch;
@@ -395,6 +399,8 @@ struct GeometricClassifier::Impl {
     carry_frame = -2;
     dense_in.prev_small.release();
     dense_next_ready = false;
+    last_cur_small.release();
+    last_cur_data = nullptr;
     last_plane.reset();
     last_foe.reset();
   }
@@ -1881,12 +1887,20 @@ struct GeometricClassifier::Impl {
   // The image-only half of Dense() into dense_next. Reads only the images, the options and
   // dense_in.flow (DIS starts from the last flow Dense() used, as it did when Dense() ran DIS
   // itself), so it may run on another thread while Classify runs up to its dense stage.
-  void PrepareDense(const cv::Mat& prev_gray, const cv::Mat& gray) {
+  void PrepareDense(const cv::Mat& prev_gray, const cv::Mat& gray, bool prev_is_last = false) {
     dense_next_ready = false;
+    // Taken now: a call that fails below leaves nothing to reuse.
+    const bool reuse = prev_is_last && last_cur_data == prev_gray.data &&
+                       last_cur_small.size() == small_size && prev_gray.size() == size;
+    last_cur_data = nullptr;
     if (!options.dense || prev_gray.size() != size || gray.size() != size) return;
     const Stopwatch watch;
     DenseInputs& d = dense_next;
-    dense_resizer.Resize(prev_gray, small_size, &d.prev_small);
+    if (reuse) {
+      last_cur_small.copyTo(d.prev_small);
+    } else {
+      dense_resizer.Resize(prev_gray, small_size, &d.prev_small);
+    }
     dense_resizer.Resize(gray, small_size, &d.cur_small);
     // DIS refines a flow given to it of the right size and type: the last one used, copied so
     // that a pair prepared and then not used leaves the sequence of flows unchanged.
@@ -1903,6 +1917,8 @@ struct GeometricClassifier::Impl {
         .copyTo(d.texture);
     d.prev_data = prev_gray.data;
     d.cur_data = gray.data;
+    d.cur_small.copyTo(last_cur_small);
+    last_cur_data = gray.data;
     d.ms = watch.ElapsedMs();
     dense_next_ready = true;
   }
@@ -2028,8 +2044,9 @@ FrameResult GeometricClassifier::Classify(int frame_index, const std::vector<Flo
   return impl_->Classify(frame_index, vectors, prev_gray, gray, report, image, await_prepared);
 }
 
-void GeometricClassifier::PrepareDense(const cv::Mat& prev_gray, const cv::Mat& gray) {
-  impl_->PrepareDense(prev_gray, gray);
+void GeometricClassifier::PrepareDense(const cv::Mat& prev_gray, const cv::Mat& gray,
+                                       bool prev_is_last) {
+  impl_->PrepareDense(prev_gray, gray, prev_is_last);
 }
 
 void GeometricClassifier::Reset() { impl_->Reset(); }

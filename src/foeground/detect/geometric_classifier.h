@@ -540,8 +540,12 @@ class GeometricClassifier {
   // its exception); Classify calls it before its dense stage, and always before it returns (a
   // Classify that throws first does not: its caller then waits for the other thread itself, as
   // Pipeline does). Does nothing without options.dense or for images not of the classifier's
-  // size.
-  void PrepareDense(const cv::Mat& prev_gray, const cv::Mat& gray);
+  // size. `prev_is_last`: the caller vouches that prev_gray is the `gray` of the last
+  // PrepareDense call (since the last Reset), its pixels unchanged; that call's reduction of it
+  // is then reused instead of made again (the same pixels: a frame is reduced once, as the
+  // current image of one pair and the previous of the next). Pipeline, which owns its gray
+  // buffers, does so.
+  void PrepareDense(const cv::Mat& prev_gray, const cv::Mat& gray, bool prev_is_last = false);
 
   // Forgets all temporal state (tracks, scale, objects).
   void Reset();

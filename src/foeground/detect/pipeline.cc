@@ -129,6 +129,7 @@ void Pipeline::Reset() {
   tracker_.Reset();
   if (geometric_) geometric_->Reset();
   have_previous_ = false;
+  prepared_last_ = false;
 }
 
 void Pipeline::TakeGray(const cv::Mat& frame, const cv::Mat& gray) {
@@ -211,6 +212,9 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
   // while this thread estimates the ego-motion: it needs the two images alone.
   const bool prepare =
       geometric_ && have_previous_ && options_.concurrent_dense && options_.geometric.dense;
+  // Set again only once this call has succeeded.
+  const bool prev_is_last = prepared_last_;
+  prepared_last_ = false;
   if (!concurrent) tracker_.Replenish();
   // One helper task: the dense flow (when prepared), the detection (when concurrent), then the
   // lookahead's tracking (when given a next frame). Promises tell when the dense flow and the
@@ -232,10 +236,10 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
     prepare_done = prepared->get_future();
   }
   if (concurrent || lookahead || prepare) {
-    helper_.Post([this, next, detected, prepared, lookahead] {
+    helper_.Post([this, next, detected, prepared, lookahead, prev_is_last] {
       if (prepared) {
         try {
-          geometric_->PrepareDense(prev_gray_, gray_);
+          geometric_->PrepareDense(prev_gray_, gray_, prev_is_last);
           prepared->set_value();
         } catch (...) {
           // Classify rethrows it on the calling thread.
@@ -311,6 +315,7 @@ FrameResult Pipeline::Process(const cv::Mat& frame, PipelineTimings* timings, co
   }
   result.frame_index = frame_index_++;
   have_previous_ = true;
+  prepared_last_ = prepare;
   if (timings) timings->total_ms = total.ElapsedMs();
   return result;
 }

@@ -146,6 +146,10 @@ class Pipeline {
   std::optional<double> next_min_corner_ratio_;
   int frame_index_ = 0;
   bool have_previous_ = false;
+  // The last call prepared the dense flow (GeometricClassifier::PrepareDense) with its gray_,
+  // which is this call's prev_gray_ (the buffers swap, none is written in between): its
+  // reduction is reused (PrepareDense's prev_is_last).
+  bool prepared_last_ = false;
   // Runs the concurrent detection (FeatureTracker::Replenish) and the lookahead
   // (FeatureTracker::BeginTrack of the next frame). Declared last: destroyed first, so its wait
   // for a running task happens while everything the task uses exists.

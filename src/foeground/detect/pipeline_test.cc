@@ -490,6 +490,42 @@ TEST(GeometricClassifier, PreparedDenseFlowGivesTheSameResults) {
   EXPECT_GE(dense_frames, 8);  // the dense stage ran: the comparison covers it
 }
 
+// PrepareDense told that its previous image is the last call's current one (prev_is_last, as
+// Pipeline says when its buffers swap) reuses that reduction: the results are those of making
+// it again, byte for byte; told so wrongly for another buffer (a copy), or after a Reset, it
+// makes its own.
+TEST(GeometricClassifier, PreparedDenseFlowReusesTheLastReduction) {
+  const synth::SynthSequence seq = SmallSequence("overtake", 12);
+  const Camera& camera = seq.camera();
+  const cv::Size size(camera.width, camera.height);
+  FeatureTracker tracker(FeatureTrackerOptions{});
+  GeometricClassifierOptions options;
+  GeometricClassifier plain(camera, 1.5, 20.0, size, options);
+  GeometricClassifier told(camera, 1.5, 20.0, size, options);
+  cv::Mat prev, gray;
+  int dense_frames = 0;
+  for (int f = 0; f < seq.size(); ++f) {
+    const cv::Mat image = seq.Render(f).image;
+    std::swap(prev, gray);
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+    const std::vector<FlowVector> vectors = tracker.Track(gray);
+    if (f == 6) {
+      plain.Reset();
+      told.Reset();
+    }
+    if (f == 0 || f == 6) continue;
+    GeometricReport ra, rb;
+    const FrameResult a = plain.Classify(f, vectors, prev, gray, &ra, image);
+    // A copy of the previous image at frame 4: the same pixels in another buffer.
+    const cv::Mat prev_given = f == 4 ? prev.clone() : prev;
+    told.PrepareDense(prev_given, gray, /*prev_is_last=*/true);
+    const FrameResult b = told.Classify(f, vectors, prev_given, gray, &rb, image);
+    EXPECT_EQ(Difference(a, b), "") << "frame " << f;
+    dense_frames += rb.timings.dense_flow_ms > 0.0;
+  }
+  EXPECT_GE(dense_frames, 8);  // the dense stage ran: the comparison covers it
+}
+
 // What a Pipeline fills in of the tracker options left to it: the 15 px window in both modes,
 // the backward check at level 0 within 0.5 px in paper mode, through the pyramid within 1 px in
 // geometric mode; what the caller set stays.
