@@ -442,6 +442,21 @@ TEST(Pipeline, GivenGrayImagesGiveTheSameResults) {
   }
 }
 
+// Tracks `seq` frame by frame into two gray buffers that swap, as Pipeline's do, and calls
+// fn(f, image, vectors, prev, gray) for every frame after the first.
+template <typename Fn>
+void ForEachTrackedPair(const synth::SynthSequence& seq, Fn fn) {
+  FeatureTracker tracker(FeatureTrackerOptions{});
+  cv::Mat prev, gray;
+  for (int f = 0; f < seq.size(); ++f) {
+    const cv::Mat image = seq.Render(f).image;
+    std::swap(prev, gray);
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+    const std::vector<FlowVector> vectors = tracker.Track(gray);
+    if (f > 0) fn(f, image, vectors, prev, gray);
+  }
+}
+
 // GeometricClassifier::PrepareDense: made ahead on another thread while Classify runs (with
 // the wait Classify is given), made for another pair of buffers (Classify then makes its own),
 // or not made at all, the results are the same, byte for byte; and Classify reports the dense
@@ -451,18 +466,12 @@ TEST(GeometricClassifier, PreparedDenseFlowGivesTheSameResults) {
   const synth::SynthSequence seq = SmallSequence("overtake", 12);
   const Camera& camera = seq.camera();
   const cv::Size size(camera.width, camera.height);
-  FeatureTracker tracker(FeatureTrackerOptions{});
   GeometricClassifierOptions options;
   GeometricClassifier plain(camera, 1.5, 20.0, size, options);
   GeometricClassifier ahead(camera, 1.5, 20.0, size, options);
-  cv::Mat prev, gray;
   int dense_frames = 0;
-  for (int f = 0; f < seq.size(); ++f) {
-    const cv::Mat image = seq.Render(f).image;
-    std::swap(prev, gray);
-    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
-    const std::vector<FlowVector> vectors = tracker.Track(gray);
-    if (f == 0) continue;
+  ForEachTrackedPair(seq, [&](int f, const cv::Mat& image, const std::vector<FlowVector>& vectors,
+                              const cv::Mat& prev, const cv::Mat& gray) {
     GeometricReport ra, rb;
     const FrameResult a = plain.Classify(f, vectors, prev, gray, &ra, image);
     FrameResult b;
@@ -486,7 +495,7 @@ TEST(GeometricClassifier, PreparedDenseFlowGivesTheSameResults) {
     EXPECT_EQ(Difference(a, b), "") << "frame " << f;
     EXPECT_EQ(ra.timings.dense_flow_ms > 0.0, rb.timings.dense_flow_ms > 0.0) << "frame " << f;
     dense_frames += ra.timings.dense_flow_ms > 0.0;
-  }
+  });
   EXPECT_GE(dense_frames, 8);  // the dense stage ran: the comparison covers it
 }
 
@@ -498,22 +507,17 @@ TEST(GeometricClassifier, PreparedDenseFlowReusesTheLastReduction) {
   const synth::SynthSequence seq = SmallSequence("overtake", 12);
   const Camera& camera = seq.camera();
   const cv::Size size(camera.width, camera.height);
-  FeatureTracker tracker(FeatureTrackerOptions{});
   GeometricClassifierOptions options;
   GeometricClassifier plain(camera, 1.5, 20.0, size, options);
   GeometricClassifier told(camera, 1.5, 20.0, size, options);
-  cv::Mat prev, gray;
   int dense_frames = 0;
-  for (int f = 0; f < seq.size(); ++f) {
-    const cv::Mat image = seq.Render(f).image;
-    std::swap(prev, gray);
-    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
-    const std::vector<FlowVector> vectors = tracker.Track(gray);
+  ForEachTrackedPair(seq, [&](int f, const cv::Mat& image, const std::vector<FlowVector>& vectors,
+                              const cv::Mat& prev, const cv::Mat& gray) {
     if (f == 6) {
       plain.Reset();
       told.Reset();
+      return;
     }
-    if (f == 0 || f == 6) continue;
     GeometricReport ra, rb;
     const FrameResult a = plain.Classify(f, vectors, prev, gray, &ra, image);
     // A copy of the previous image at frame 4: the same pixels in another buffer.
@@ -522,7 +526,7 @@ TEST(GeometricClassifier, PreparedDenseFlowReusesTheLastReduction) {
     const FrameResult b = told.Classify(f, vectors, prev_given, gray, &rb, image);
     EXPECT_EQ(Difference(a, b), "") << "frame " << f;
     dense_frames += rb.timings.dense_flow_ms > 0.0;
-  }
+  });
   EXPECT_GE(dense_frames, 8);  // the dense stage ran: the comparison covers it
 }
 
