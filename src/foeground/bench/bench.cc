@@ -238,6 +238,7 @@ BenchResult RunBench(const BenchOptions& options) {
     w.video_fps = fps.value_or(25.0);
     w.mode = result.mode;
     w.queue_frames = options.pipeline_decode ? 2 : 0;
+    w.record_frame_ms = true;  // the stage "write"
     writer = std::make_unique<RunWriter>(options.write_dir, result.size, w);
     result.write_dir = options.write_dir;
   }

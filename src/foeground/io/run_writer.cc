@@ -246,6 +246,10 @@ void RunWriter::Write(const cv::Mat& frame, FrameResult&& result) {
 }
 
 void RunWriter::WriteNow(const cv::Mat& frame, const FrameResult& r) {
+  if (!options_.record_frame_ms) {
+    WriteFrame(frame, r);
+    return;
+  }
   const Stopwatch watch;
   WriteFrame(frame, r);
   frame_write_ms_.push_back(watch.ElapsedMs());

@@ -37,6 +37,9 @@ struct RunWriterOptions {
   // falls behind slows the run down instead of holding the frames in memory). The files are
   // byte for byte the same either way.
   int queue_frames = 0;
+  // Keep how long writing each frame took (frame_write_ms()): one number a frame for the whole
+  // run, so off unless asked for (`foeground bench --write` asks; `run` does not).
+  bool record_frame_ms = false;
 
   void Check() const;
 };
@@ -76,9 +79,10 @@ class RunWriter {
   // std::runtime_error on a write failure.
   void Finish();
 
-  // How long writing each frame took (its frames.jsonl line, vectors.csv rows, mask, overlay
-  // frame), milliseconds, in the order written: on the writer thread when there is one. Read it
-  // after Finish() (the writer thread then is done with it).
+  // With options.record_frame_ms, how long writing each frame took (its frames.jsonl line,
+  // vectors.csv rows, mask, overlay frame), milliseconds, in the order written: on the writer
+  // thread when there is one; empty otherwise. Read it after Finish() (the writer thread then
+  // is done with it).
   const std::vector<double>& frame_write_ms() const { return frame_write_ms_; }
 
  private:
@@ -89,7 +93,7 @@ class RunWriter {
   std::string Path(const std::string& name) const;
   void CheckStreams() const;
   void CheckVideo() const;
-  // WriteFrame, timed into frame_write_ms_.
+  // WriteFrame, timed into frame_write_ms_ when options_.record_frame_ms.
   void WriteNow(const cv::Mat& frame, const FrameResult& result);
   void WriteFrame(const cv::Mat& frame, const FrameResult& result);
   void WriterLoop();

@@ -46,11 +46,13 @@ class RunWriterTest : public ::testing::Test {
     fs::remove_all(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
-  // Writes 8 frames with queue_frames = queue into dir_/name; returns the per-frame write times.
-  std::vector<double> WriteRun(const std::string& name, int queue) {
+  // Writes 8 frames with queue_frames = queue into dir_/name; returns the per-frame write times
+  // (recorded only when `record`).
+  std::vector<double> WriteRun(const std::string& name, int queue, bool record = true) {
     RunWriterOptions o;
     o.write_video = false;
     o.queue_frames = queue;
+    o.record_frame_ms = record;
     RunWriter writer((dir_ / name).string(), cv::Size(64, 48), o);
     for (int i = 0; i < 8; ++i) {
       cv::Mat frame(48, 64, CV_8UC3, cv::Scalar(i, 2 * i, 3 * i));
@@ -73,6 +75,7 @@ TEST_F(RunWriterTest, WriterThreadWritesTheSameFiles) {
       EXPECT_LT(t, 10000.0) << queue;
     }
   }
+  EXPECT_TRUE(WriteRun("unrecorded", 2, /*record=*/false).empty());  // nothing kept unasked
   for (const char* f : {"frames.jsonl", "vectors.csv", "masks/000000.png", "masks/000007.png"}) {
     SCOPED_TRACE(f);
     const std::string a = ReadText(dir_ / "direct" / f);
