@@ -186,6 +186,11 @@ void GeometricClassifierOptions::Check() const {
   }
   if (!(aperture_max_inflation >= 1.0)) fail("aperture_max_inflation", "must be >= 1");
   if (min_support_tracks < 0) fail("min_support_tracks", "must be >= 0");
+  if (new_track_min_group < 0) fail("new_track_min_group", "must be >= 0");
+  if (!std::isfinite(new_track_min_log_odds)) {
+    fail("new_track_min_log_odds", "must be finite");
+  }
+  if (!std::isfinite(new_track_min_sum)) fail("new_track_min_sum", "must be finite");
   if (still_min_frames < 0) fail("still_min_frames", "must be >= 0");
   if (!(still_max_displacement_px > 0.0)) fail("still_max_displacement_px", "must be > 0");
   if (!(support_radius_px > 0.0)) fail("support_radius_px", "must be > 0");
@@ -752,6 +757,51 @@ struct GeometricClassifier::Impl {
     }
   }
 
+  // A track on its first vector with some evidence, and that evidence (log-odds, nats).
+  struct NewTrack {
+    size_t index;
+    double log_odds;
+  };
+  std::vector<NewTrack> new_tracks;  // this frame's (Classify)
+  std::vector<Eigen::Vector2d> new_track_ends;
+  std::vector<size_t> new_track_near, new_track_joined;
+
+  // Joint evidence of new tracks (options.new_track_min_group): the new tracks whose coherent
+  // new neighbours' log-odds, with their own, reach new_track_min_sum are labelled moving.
+  void JoinNewTracks(const std::vector<FlowVector>& vectors, const std::vector<Eigen::Vector2d>& d,
+                     std::vector<VectorLabel>* labels, std::vector<double>* p_moving) {
+    if (static_cast<int>(new_tracks.size()) < options.new_track_min_group) return;
+    new_track_ends.resize(new_tracks.size());
+    for (size_t k = 0; k < new_tracks.size(); ++k) {
+      new_track_ends[k] = vectors[new_tracks[k].index].p1;
+    }
+    const NeighborGrid grid(new_track_ends, options.support_radius_px);
+    // Decided on the labels before any of them changes: the result does not depend on the order.
+    new_track_joined.clear();
+    for (size_t k = 0; k < new_tracks.size(); ++k) {
+      const size_t a = new_tracks[k].index;
+      if ((*labels)[a] == VectorLabel::kMoving) continue;  // a neighbour only
+      const double tolerance =
+          options.cluster_flow_tolerance_px + options.cluster_flow_tolerance_rel * d[a].norm();
+      grid.Neighbors(k, &new_track_near);
+      double sum = new_tracks[k].log_odds;
+      int count = 1;
+      for (size_t b : new_track_near) {
+        if ((d[new_tracks[b].index] - d[a]).norm() > tolerance) continue;
+        sum += new_tracks[b].log_odds;
+        ++count;
+      }
+      if (count >= options.new_track_min_group && sum >= options.new_track_min_sum) {
+        new_track_joined.push_back(a);
+      }
+    }
+    const double p_on = Sigmoid(options.evidence.on);
+    for (size_t a : new_track_joined) {
+      (*labels)[a] = VectorLabel::kMoving;
+      (*p_moving)[a] = std::max((*p_moving)[a], p_on);
+    }
+  }
+
   // JoinObjects' buffers.
   struct JoinScratch {
     std::vector<size_t> movers, queue, near;
@@ -1145,6 +1195,7 @@ struct GeometricClassifier::Impl {
 
     // Temporal evidence per track.
     std::vector<char> saturated(n, 0);  // log-odds at their clamp (support_exempts_saturated)
+    new_tracks.clear();                 // first vectors with some evidence (new_track_min_group)
     for (size_t i = 0; i < n; ++i) {
       if (r.labels[i] == VectorLabel::kOutlier) continue;
       if (scored) {
@@ -1161,9 +1212,15 @@ struct GeometricClassifier::Impl {
       // parallax, persistent on the near background (DAVIS mask F 0.450 -> 0.445 with it).
       saturated[i] = !unobservable && st.log_odds >= options.evidence.max_log_odds &&
                      d[i].norm() > 3.0 * options.flow_noise_px;
+      if (st.updates == 1 && st.log_odds >= options.new_track_min_log_odds) {
+        new_tracks.push_back({i, st.log_odds});
+      }
     }
     evidence.Prune(frame_index);
     PruneAccumulators(frame_index);
+    if (options.new_track_min_group > 0 && scored && !unobservable) {
+      JoinNewTracks(vectors, d, &r.labels, &r.p_moving);
+    }
     // A moving object shows on more than one feature; a lone "moving" track is far more often
     // a bad LK match (lane-marking aperture, occlusion edge). Lone movers are reported static,
     // unless their evidence is saturated (support_exempts_saturated).

@@ -175,6 +175,30 @@ struct GeometricClassifierOptions {
   // lead-vehicle 0.785 -> 0.784, moving-vector F mean 0.584 -> 0.581; Udacity and KITTI
   // objects unchanged.
   bool support_exempts_saturated = true;
+  // Joint evidence of new tracks. One frame's evidence takes a single track past evidence.on
+  // only at z > 4.4 (FrameLogOdds), so an object seen for the first time waits a frame for its
+  // label even when several of its tracks agree: at frame 1 (the first with flow) every track
+  // is new, and no frame-1 mask was made on any synthetic scene (the car ahead on `straight`
+  // had one moving track and five at p_moving 0.27-0.78). Independent evidence adds in
+  // log-odds: a track on its first vector (TrackEvidence::State::updates == 1) with at least
+  // new_track_min_log_odds (nats), among at least new_track_min_group such new tracks (itself
+  // included) within support_radius_px whose de-rotated flows agree with its own (within
+  // cluster_flow_tolerance_px + cluster_flow_tolerance_rel x its flow), summing to at least
+  // new_track_min_sum, is labelled moving for this frame; its p_moving is raised to
+  // Sigmoid(evidence.on), the label's threshold, and its evidence is left as it was, so the next
+  // frame decides on its own. The sum asks for twice what one track needs, since nearby
+  // tracks share errors (of the FOE, the scale) that are not independent. Not in the
+  // unobservable-translation fallback (its residuals hold a hand-held camera's parallax,
+  // coherent over the near background). 0 new_track_min_group = off (>= 0).
+  // Measured with `compare` on the 45 synthetic scenes of seeds 1-5 (mean mask F 0.8489 without):
+  // 0.8524; `straight` +0.003..+0.050 on every seed (seed 1 0.847 -> 0.861: its frame 1 found);
+  // the other scenes' changes scatter both ways (the tracker's attention and the carried
+  // regions feed on the labels: `curve` seed 1 +0.010, seed 3 +0.002, `reverse` seed 3 -0.013).
+  // Sum 2 / 4.5 nats, minimum 0 / 0.3 nats, group 2 / 4: 0.8508-0.8513 (docs/compare.md,
+  // "Session 38").
+  int new_track_min_group = 3;
+  double new_track_min_log_odds = 0.5;
+  double new_track_min_sum = 3.0;
   // Evidence z-score at which a frame is neutral for a track (see FrameLogOdds).
   double neutral_z = 2.5;
   // A track whose de-rotated flow (in the translation-not-observable fallback: what the

@@ -971,6 +971,60 @@ TEST(GeometricClassifier, SaturatedLoneMoverKeepsItsLabelALoneGlitchDoesNot) {
   }
 }
 
+// Frame 1, the first with flow: every track is new, and one frame's evidence takes a single
+// track past the hysteresis only at z > 4.4. The lead car, slower than us by 5 %, is below its
+// ground bound by a few sigmas per track (the crossing pedestrian, far off its radial lines, is
+// moving on each track's own evidence). Tracks that agree with one another add their evidence
+// (new_track_min_group): most of the lead car's tracks are moving from their first vector, and
+// no road or parked-car track is. A lead car seen by two new tracks alone is left to each
+// track's own evidence (fewer than new_track_min_group).
+TEST(GeometricClassifier, NewTracksThatAgreeAreMovingFromTheirFirstVector) {
+  const World w;
+  struct Case {
+    double lead, pedestrian, road, parked;
+  };
+  auto frame1 = [&](int group, size_t keep_leads) {
+    GeometricClassifierOptions o = SparseOnly();
+    o.new_track_min_group = group;
+    GeometricClassifier c(w.camera, w.height, w.fps, {1280, 720}, o);
+    std::mt19937 rng(9);
+    std::vector<World::Kind> kinds;
+    std::vector<FlowVector> v = w.Vectors(1, &kinds, &rng);
+    std::vector<FlowVector> kept;
+    std::vector<World::Kind> kept_kinds;
+    size_t leads = 0;
+    for (size_t i = 0; i < v.size(); ++i) {
+      if (kinds[i] == World::kLead && ++leads > keep_leads) continue;
+      kept.push_back(v[i]);
+      kept_kinds.push_back(kinds[i]);
+    }
+    const FrameResult r = c.Classify(1, kept, {}, {});
+    const Tally t = Count(r, kept_kinds);
+    for (size_t i = 0; i < kept.size(); ++i) {
+      if (r.labels[i] == VectorLabel::kMoving) {
+        EXPECT_GE(r.p_moving[i], 1.0 / (1.0 + std::exp(-o.evidence.on)) - 1e-12);
+      }
+    }
+    return Case{t.Fraction(World::kLead), t.Fraction(World::kPedestrian), t.Fraction(World::kRoad),
+                t.Fraction(World::kParked)};
+  };
+  const Case off = frame1(0, 1000), on = frame1(3, 1000);
+  std::printf(
+      "[ frame 1  ] moving fraction lead %.2f -> %.2f, pedestrian %.2f -> %.2f, road %.3f "
+      "-> %.3f, parked %.3f -> %.3f\n",
+      off.lead, on.lead, off.pedestrian, on.pedestrian, off.road, on.road, off.parked, on.parked);
+  EXPECT_LT(off.lead, 0.3);
+  EXPECT_GT(on.lead, 0.8);
+  EXPECT_GT(on.pedestrian, 0.9);
+  EXPECT_LE(on.road, off.road);
+  EXPECT_LE(on.parked, off.parked);
+  EXPECT_LT(on.road, 0.02);
+  EXPECT_LT(on.parked, 0.05);
+  // Two lead-car tracks: each on its own evidence, with or without the rule.
+  const Case two_off = frame1(0, 2), two_on = frame1(3, 2);
+  EXPECT_EQ(two_on.lead, two_off.lead);
+}
+
 // Object size in metres where the road gives the depth. By the last frame the pedestrian
 // (0.4 x 1.7 m = 0.7 m^2) is 5.6 m away and an object; the 0.25 m cube (0.06 m^2) is 3.6 m away,
 // where its mask region with the discs (measured: a 101 x 104 px box, so at most 0.17 m^2 at

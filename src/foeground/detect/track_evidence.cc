@@ -28,6 +28,7 @@ const TrackEvidence::State& TrackEvidence::Update(std::int64_t track_id, int fra
                           options_.max_log_odds);
   s.moving = s.moving ? s.log_odds > options_.off : s.log_odds > options_.on;
   s.last_frame = frame;
+  ++s.updates;
   return s;
 }
 

@@ -34,6 +34,7 @@ class TrackEvidence {
     double log_odds = 0.0;
     bool moving = false;
     int last_frame = -1;
+    int updates = 0;  // frames whose evidence this track has had (1 = its first vector)
   };
 
   // Adds this frame's log-likelihood ratio for `track_id`; returns the updated state.
