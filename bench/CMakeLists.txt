@@ -10,6 +10,7 @@
 #   area_resize_bench.cc         area reduction of a frame to a quarter, ours vs OpenCV
 #   pyramidal_lk_bench.cc        pyramidal LK on a frame pair of the shipped clip, ours vs OpenCV
 #   mask_ops_bench.cc            connected components of sparse masks, ours (runs) vs OpenCV
+#   mask_refine_bench.cc         the dense masks' colour cut on one frame, and its minimum cut alone
 #   allocator_policy_bench.cc    no benchmark: the tool's allocator policy for all of them
 find_package(benchmark REQUIRED)
 file(GLOB FOEGROUND_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc)

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -54,6 +55,8 @@ class MaxFlowGraph {
   struct Node {
     int first_arc = -1;    // head of the node's list of outgoing arcs
     int parent = kNone;    // arc towards the parent, or a marker above
+    int up = -1;           // the parent node (the head of arc `parent`) when parent >= 0: the tree
+                           // walks of Augment and ProcessOrphan follow it without reading the arc
     int next_active = -1;  // FIFO of active nodes
     bool active = false;   // in the FIFO
     bool is_sink = false;  // in the sink's tree (meaningful when parent != kNone)
@@ -81,5 +84,22 @@ class MaxFlowGraph {
   int time_ = 0;
   Capacity flow_ = 0;
 };
+
+// Inline: called once per pixel and per pair of neighbours while a graph is built.
+inline void MaxFlowGraph::AddTerminalWeights(int node, Capacity source_cap, Capacity sink_cap) {
+  Node& n = nodes_[node];
+  const Capacity s = std::max<Capacity>(n.tr_cap, 0) + source_cap;
+  const Capacity t = std::max<Capacity>(-n.tr_cap, 0) + sink_cap;
+  flow_ += std::min(s, t);
+  n.tr_cap = s - t;
+}
+
+inline void MaxFlowGraph::AddEdge(int i, int j, Capacity cap, Capacity rev_cap) {
+  const int a = static_cast<int>(arcs_.size());
+  arcs_.push_back({j, nodes_[i].first_arc, cap});
+  arcs_.push_back({i, nodes_[j].first_arc, rev_cap});
+  nodes_[i].first_arc = a;
+  nodes_[j].first_arc = a + 1;
+}
 
 }  // namespace foeground

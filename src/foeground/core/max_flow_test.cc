@@ -13,8 +13,11 @@ namespace {
 using Capacity = MaxFlowGraph::Capacity;
 
 // Edmonds-Karp on a dense capacity matrix with the source at n and the sink at n + 1: slow,
-// short, and obviously right.
-Capacity ReferenceMaxFlow(std::vector<std::vector<Capacity>> cap, int s, int t) {
+// short, and obviously right. `reachable`, if given, receives the nodes that the source reaches
+// in the final residual graph: the source side of the minimum cut whose source side is
+// smallest, which is the same for every maximum flow.
+Capacity ReferenceMaxFlow(std::vector<std::vector<Capacity>> cap, int s, int t,
+                          std::vector<bool>* reachable = nullptr) {
   const int n = static_cast<int>(cap.size());
   Capacity flow = 0;
   while (true) {
@@ -32,7 +35,13 @@ Capacity ReferenceMaxFlow(std::vector<std::vector<Capacity>> cap, int s, int t) 
         }
       }
     }
-    if (prev[t] < 0) return flow;
+    if (prev[t] < 0) {
+      if (reachable) {
+        reachable->assign(n, false);
+        for (int v = 0; v < n; ++v) (*reachable)[v] = prev[v] >= 0;
+      }
+      return flow;
+    }
     Capacity b = std::numeric_limits<Capacity>::max();
     for (int v = t; v != s; v = prev[v]) b = std::min(b, cap[prev[v]][v]);
     for (int v = t; v != s; v = prev[v]) {
@@ -85,7 +94,11 @@ TEST(MaxFlowGraph, MatchesEdmondsKarpOnRandomGraphsAndItsCutHasTheFlowsCapacity)
     const RandomGraph r = MakeRandomGraph(&rng, &g);
     const Capacity flow = g.Solve();
     const int s = r.n, t = r.n + 1;
-    ASSERT_EQ(flow, ReferenceMaxFlow(r.cap, s, t)) << "trial " << trial;
+    std::vector<bool> reachable;
+    ASSERT_EQ(flow, ReferenceMaxFlow(r.cap, s, t, &reachable)) << "trial " << trial;
+    // Exactly the nodes the source reaches in the residual graph: the smallest source side,
+    // whatever paths the flow took (the mask does not depend on how it was found).
+    for (int v = 0; v < r.n; ++v) ASSERT_EQ(g.IsSourceSide(v), reachable[v]) << trial << " " << v;
     // The reported partition is a cut of exactly that capacity (a minimum cut).
     auto source_side = [&](int v) { return v == s || (v != t && g.IsSourceSide(v)); };
     Capacity cut = 0;
@@ -95,6 +108,34 @@ TEST(MaxFlowGraph, MatchesEdmondsKarpOnRandomGraphsAndItsCutHasTheFlowsCapacity)
       }
     }
     ASSERT_EQ(cut, flow) << "trial " << trial;
+  }
+}
+
+TEST(MaxFlowGraph, MatchesEdmondsKarpOnSegmentationGrids) {
+  // The colour cut's graphs (detect/mask_refine): a 4-connected grid, symmetric links, and a
+  // terminal link per pixel towards the source or the sink; strong links make long paths.
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> side(2, 9), terminal(-60, 60), link(0, 100);
+  MaxFlowGraph g;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int w = side(rng), h = side(rng), n = w * h, s = n, t = n + 1;
+    std::vector<std::vector<Capacity>> cap(n + 2, std::vector<Capacity>(n + 2, 0));
+    g.Reset(n, 2 * n);
+    for (int i = 0; i < n; ++i) {
+      const Capacity c = terminal(rng);
+      g.AddTerminalWeights(i, std::max<Capacity>(c, 0), std::max<Capacity>(-c, 0));
+      (c > 0 ? cap[s][i] : cap[i][t]) = std::abs(c);
+      const int x = i % w, y = i / w;
+      for (const int j : {x + 1 < w ? i + 1 : -1, y + 1 < h ? i + w : -1}) {
+        if (j < 0) continue;
+        const Capacity l = link(rng);
+        g.AddEdge(i, j, l, l);
+        cap[i][j] = cap[j][i] = l;
+      }
+    }
+    std::vector<bool> reachable;
+    ASSERT_EQ(g.Solve(), ReferenceMaxFlow(cap, s, t, &reachable)) << "trial " << trial;
+    for (int v = 0; v < n; ++v) ASSERT_EQ(g.IsSourceSide(v), reachable[v]) << trial << " " << v;
   }
 }
 
