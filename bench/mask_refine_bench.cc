@@ -1,5 +1,5 @@
 // The colour cut of the dense masks (detect/mask_refine): RefineMaskByAppearance on one frame,
-// and the minimum cut it solves (core/max_flow) alone. The frame is DAVIS-sized (854x480),
+// and the minimum cut it solves (core/grid_max_flow) alone. The frame is DAVIS-sized (854x480),
 // textured colour background, with three objects of their own colour and texture whose motion
 // regions overreach them as the tracks' hulls do: a near car (its box is cut at a reduced
 // resolution, as max_box_px asks), a farther one and a pedestrian. Default options, so the
@@ -13,7 +13,7 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
-#include "foeground/core/max_flow.h"
+#include "foeground/core/grid_max_flow.h"
 #include "foeground/core/test_textures.h"
 #include "foeground/detect/mask_refine.h"
 
@@ -91,7 +91,7 @@ void BM_MaxFlowSegmentationGrid(benchmark::State& state) {
   const int side = static_cast<int>(state.range(0));
   const int n = side * side;
   cv::RNG rng(7);
-  std::vector<MaxFlowGraph::Capacity> terminal(n), right(n), down(n);
+  std::vector<GridMaxFlow::Capacity> terminal(n), right(n), down(n);
   const double c = side / 2.0, r = side / 3.0;
   for (int i = 0; i < n; ++i) {
     const double x = i % side - c, y = i / side - c;
@@ -101,14 +101,15 @@ void BM_MaxFlowSegmentationGrid(benchmark::State& state) {
     right[i] = edge ? 200 : 5000;
     down[i] = edge ? 200 : 5000;
   }
-  MaxFlowGraph graph;
+  GridMaxFlow graph;
   for (auto _ : state) {
-    graph.Reset(n, 2 * n);
+    graph.Reset(side, side);
     for (int i = 0; i < n; ++i) {
-      graph.AddTerminalWeights(i, std::max<MaxFlowGraph::Capacity>(terminal[i], 0),
-                               std::max<MaxFlowGraph::Capacity>(-terminal[i], 0));
-      if (i % side + 1 < side) graph.AddEdge(i, i + 1, right[i], right[i]);
-      if (i + side < n) graph.AddEdge(i, i + side, down[i], down[i]);
+      const int x = i % side, y = i / side;
+      graph.AddTerminalWeights(x, y, std::max<GridMaxFlow::Capacity>(terminal[i], 0),
+                               std::max<GridMaxFlow::Capacity>(-terminal[i], 0));
+      if (x + 1 < side) graph.SetRightLink(x, y, right[i], right[i]);
+      if (y + 1 < side) graph.SetDownLink(x, y, down[i], down[i]);
     }
     benchmark::DoNotOptimize(graph.Solve());
   }

@@ -88,7 +88,7 @@ struct CutContext {
   bool colour;
   int side, dims, bins;  // histogram bins per channel, channels, bins in all
   double gamma;
-  MaxFlowGraph::Capacity hard;  // a fixed pixel's terminal link
+  GridMaxFlow::Capacity hard;  // a fixed pixel's terminal link
 };
 
 // Cuts region c (a label of ctx.components) inside `box`, reduced by `factor`, into
@@ -103,7 +103,7 @@ bool CutRegion(const CutContext& ctx, int c, const cv::Rect& box, int factor, Ma
   const bool colour = ctx.colour;
   const int side = ctx.side, dims = ctx.dims, bins = ctx.bins;
   const double gamma = ctx.gamma;
-  const MaxFlowGraph::Capacity hard = ctx.hard;
+  const GridMaxFlow::Capacity hard = ctx.hard;
   MaskRegionCut& k = *cut;
   const cv::Size small((box.width + factor - 1) / factor, (box.height + factor - 1) / factor);
   // The cut's pixel (xs, ys) is the block of full-resolution pixels [xs f, xs f + f) x
@@ -233,13 +233,13 @@ bool CutRegion(const CutContext& ctx, int c, const cv::Rect& box, int factor, Ma
   const float units_gamma = static_cast<float>(kUnitsPerNat * gamma);
   const float neg_beta = static_cast<float>(-beta);
   auto link = [&](float d2) {
-    return static_cast<MaxFlowGraph::Capacity>(units_gamma * std::exp(neg_beta * d2) + 0.5f);
+    return static_cast<GridMaxFlow::Capacity>(units_gamma * std::exp(neg_beta * d2) + 0.5f);
   };
   // A reduced pixel stands for factor^2 pixels and a reduced boundary pair for factor pairs:
   // weighing the data by factor keeps the balance of the full-resolution cut.
   const double data_units = kUnitsPerNat * factor;
-  MaxFlowGraph& graph = k.graph;
-  graph.Reset(w * h, 2 * w * h);
+  GridMaxFlow& graph = k.graph;
+  graph.Reset(w, h);
   for (int y = 0; y < h; ++y) {
     const unsigned char* f = k.box_fixed.ptr<unsigned char>(y);
     const int* b = k.box_bins.data() + static_cast<size_t>(y) * w;
@@ -247,29 +247,32 @@ bool CutRegion(const CutContext& ctx, int c, const cv::Rect& box, int factor, Ma
     for (int x = 0; x < w; ++x) {
       const int i = y * w + x;
       if (f[x] == kFixedForeground) {
-        graph.AddTerminalWeights(i, hard, 0);
+        graph.AddTerminalWeights(x, y, hard, 0);
       } else if (f[x] == kFixedBackground) {
-        graph.AddTerminalWeights(i, 0, hard);
+        graph.AddTerminalWeights(x, y, 0, hard);
       } else {
         // Cut from the source (labelled background) costs -log p_bg, plus the region's prior
         // for a pixel of the region; cut from the sink (labelled foreground) costs -log p_fg.
         const double prior = r[x] ? region_prior : 0.0;
-        graph.AddTerminalWeights(i, std::lround(data_units * (k.cost_bg[b[x]] + prior)),
+        graph.AddTerminalWeights(x, y, std::lround(data_units * (k.cost_bg[b[x]] + prior)),
                                  std::lround(data_units * k.cost_fg[b[x]]));
       }
       if (x + 1 < w) {
-        const MaxFlowGraph::Capacity l = link(k.d2_right[i]);
-        graph.AddEdge(i, i + 1, l, l);
+        const GridMaxFlow::Capacity l = link(k.d2_right[i]);
+        graph.SetRightLink(x, y, l, l);
       }
       if (y + 1 < h) {
-        const MaxFlowGraph::Capacity l = link(k.d2_down[i]);
-        graph.AddEdge(i, i + w, l, l);
+        const GridMaxFlow::Capacity l = link(k.d2_down[i]);
+        graph.SetDownLink(x, y, l, l);
       }
     }
   }
   graph.Solve();
   k.box_cut.resize(static_cast<size_t>(w) * h);
-  for (int i = 0; i < w * h; ++i) k.box_cut[i] = graph.IsSourceSide(i);
+  for (int y = 0; y < h; ++y) {
+    unsigned char* cut = k.box_cut.data() + static_cast<size_t>(y) * w;
+    for (int x = 0; x < w; ++x) cut[x] = graph.IsSourceSide(x, y);
+  }
   return true;
 }
 
@@ -301,8 +304,8 @@ void RefineMaskByAppearance(const cv::Mat& image, const std::vector<cv::Point>& 
   const int bins = colour ? side * side * side : side;
   const double gamma = options.smoothness;
   // A fixed pixel's terminal link outweighs the four boundaries it could be cut along.
-  const MaxFlowGraph::Capacity hard =
-      1 + static_cast<MaxFlowGraph::Capacity>(std::ceil(kUnitsPerNat * 4 * gamma));
+  const GridMaxFlow::Capacity hard =
+      1 + static_cast<GridMaxFlow::Capacity>(std::ceil(kUnitsPerNat * 4 * gamma));
   // The boxes, and the frame's budget: when their pixels (each capped at max_box_px) add up to
   // more than max_frame_px, every cap shrinks by the same ratio.
   s.boxes.clear();

@@ -4,7 +4,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
-#include "foeground/core/max_flow.h"
+#include "foeground/core/grid_max_flow.h"
 #include "foeground/detect/mask_ops.h"
 
 namespace foeground {
@@ -76,7 +76,7 @@ struct MaskRefineOptions {
 // Buffers reused from call to call.
 // One region's cut: its graph and buffers (regions are cut in parallel, each with its own).
 struct MaskRegionCut {
-  MaxFlowGraph graph;
+  GridMaxFlow graph;
   cv::Mat box_image, box_padded, box_region, box_fixed;
   std::vector<int> box_bins;
   std::vector<double> fg_hist, bg_hist, smooth;
