@@ -48,8 +48,9 @@ struct MaskRefineOptions {
   // Boxes of more pixels are cut at a reduced resolution (by the smallest integer factor that
   // brings them to at most this many), to bound the cost of a large near object. >= 64.
   // When the boxes of a frame (each counted up to max_box_px) add up to more than max_frame_px,
-  // every box's bound shrinks in proportion (>= max_box_px): the cut costs about a third of a
-  // microsecond per pixel (2 cores, 2.1 GHz), so the two bound it to a few milliseconds.
+  // every box's bound shrinks in proportion (>= max_box_px): the minimum cut costs about 0.2 us
+  // a pixel on one core of this project's 2.1 GHz machine (0.34 until session 39,
+  // core/grid_max_flow.h), so the two bound it to a few milliseconds.
   int max_box_px = 4000;
   int max_frame_px = 12000;
   // Seeds (tracks) fix the labels in a disc of this radius around them, pixels (>= 0).
