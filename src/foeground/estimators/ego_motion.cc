@@ -130,6 +130,54 @@ void DerotateMany(const Eigen::Matrix3d& K, const Eigen::Matrix3d& R, const Dero
 
 namespace {
 
+// RadialResidual's gradient from the parts RefineJointly keeps: rho = p0 - foe, its floored
+// length, the de-rotated flow d and the residual r. j: rotation (3), FOE (2).
+// d depends on w through q = K R^T exp(-w) u ~ K R^T (u + u x w): dq/dw = M [u]x with
+// M = K R^T, and dr/dq = dr/dd dd/dq = g^T. So dr/dw = g^T M [u]x, i.e. (M^T g) x u.
+// rho = p0 - foe; beyond the floor the length depends on the FOE too.
+inline void RadialGradient(const Eigen::Matrix3d& M, double ux, double uy, double uz, double rho_x,
+                           double rho_y, double length, double dx, double dy, double r,
+                           double j[5]) {
+  const double q0 = M(0, 0) * ux + M(0, 1) * uy + M(0, 2) * uz;
+  const double q1 = M(1, 0) * ux + M(1, 1) * uy + M(1, 2) * uz;
+  const double q2 = M(2, 0) * ux + M(2, 1) * uy + M(2, 2) * uz;
+  const double s = 1.0 / (length * q2);
+  const double g0 = -rho_y * s, g1 = rho_x * s, g2 = (rho_y * q0 - rho_x * q1) * s / q2;
+  const double h0 = M(0, 0) * g0 + M(1, 0) * g1 + M(2, 0) * g2;
+  const double h1 = M(0, 1) * g0 + M(1, 1) * g1 + M(2, 1) * g2;
+  const double h2 = M(0, 2) * g0 + M(1, 2) * g1 + M(2, 2) * g2;
+  j[0] = h1 * uz - h2 * uy;  // h x u
+  j[1] = h2 * ux - h0 * uz;
+  j[2] = h0 * uy - h1 * ux;
+  const double inv_l = 1.0 / length;
+  j[3] = -dy * inv_l;
+  j[4] = dx * inv_l;
+  if (length > 20.0) {  // |rho| = length
+    const double t = r * inv_l * inv_l;
+    j[3] += t * rho_x;
+    j[4] += t * rho_y;
+  }
+}
+
+}  // namespace
+
+double RadialResidual(const Eigen::Matrix3d& KRt, const Eigen::Vector3d& bearing,
+                      const Eigen::Vector2d& p0, const Eigen::Vector2d& d,
+                      const Eigen::Vector2d& foe, Eigen::Matrix<double, 1, 5>* jacobian) {
+  const Eigen::Vector2d rho = p0 - foe;
+  const double length = std::max(rho.norm(), 20.0);
+  const double r = (rho.x() * d.y() - rho.y() * d.x()) / length;
+  if (jacobian) {
+    double j[5];
+    RadialGradient(KRt, bearing.x(), bearing.y(), bearing.z(), rho.x(), rho.y(), length, d.x(),
+                   d.y(), r, j);
+    for (int k = 0; k < 5; ++k) (*jacobian)(k) = j[k];
+  }
+  return r;
+}
+
+namespace {
+
 // RefineJointly's residuals at one parameter vector, with their two parts: the de-rotated
 // flows (which depend on the rotation only) and the radial directions and floored lengths
 // (the FOE only).
@@ -152,7 +200,7 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
   // so after the first round inliers are re-selected by the refined geometric residual over all
   // vectors, and the refinement runs again.
   using Eval = RefinementEval;
-  Eval evals[3];  // the current parameters, a step tried, a Jacobian column's perturbation
+  Eval evals[2];            // the current parameters, a step tried
   DerotationInput bearing;  // K^-1 p1 and p0 of the inliers
   for (int round = 0; round < 2 && m.foe && options.refinement_iterations > 0; ++round) {
     std::vector<int> idx;
@@ -163,12 +211,12 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
     if (static_cast<int>(idx.size()) < options.min_points) break;
     Eigen::Matrix<double, 5, 1> x;
     x << 0, 0, 0, m.foe->x(), m.foe->y();  // rotation increment (axis-angle) on top of R, FOE
-    const Eigen::Matrix3d R0 = m.R;
+    // The current rotation; x's rotation part is an increment on top of it, folded into it at
+    // every accepted step.
+    Eigen::Matrix3d R0 = m.R;
     // The residuals split into a part of the rotation alone (the de-rotated flow d) and one of
-    // the FOE alone (the radial direction and its floored length): the numerical Jacobian's
-    // rotation columns reuse the FOE part of x, its FOE columns the rotation part, and the
-    // bearings K^-1 p1 are made once. The same arithmetic as evaluating everything every time,
-    // so the same values, bit for bit.
+    // the FOE alone (the radial direction and its floored length); the bearings K^-1 p1 are
+    // made once.
     const size_t num = idx.size();
     bearing.Resize(num);
     for (size_t k = 0; k < num; ++k) {
@@ -211,7 +259,6 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
     double lambda = 1e-3;
     Eval& cur = evals[0];
     Eval& tried = evals[1];
-    Eval& moved = evals[2];  // a Jacobian column's perturbed part
     evaluate(x, &cur);
     auto cost = [&](const Eigen::VectorXd& res) {
       double c = 0.0;  // Huber
@@ -223,39 +270,34 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
       return c;
     };
     double c = cost(cur.r);
-    const double steps[5] = {1e-6, 1e-6, 1e-6, 1e-3, 1e-3};
     Eigen::Matrix<double, 5, 5> H_last = Eigen::Matrix<double, 5, 5>::Zero();
-    // The Jacobian and its scratch outlive the iterations: sized once, not allocated each time.
-    Eigen::MatrixXd J;
-    Eigen::VectorXd rp, rm, w;
     for (int it = 0; it < options.refinement_iterations; ++it) {
       const Eigen::VectorXd& r = cur.r;
-      J.resize(r.size(), 5);
-      for (int j = 0; j < 5; ++j) {
-        Eigen::Matrix<double, 5, 1> xp = x, xm = x;
-        xp(j) += steps[j];
-        xm(j) -= steps[j];
-        if (j < 3) {
-          DerotateMany(K, rotation_of(xp), bearing, &moved.d);
-          combine(moved, cur, &rp);
-          DerotateMany(K, rotation_of(xm), bearing, &moved.d);
-          combine(moved, cur, &rm);
-        } else {
-          foe_part(xp.tail<2>(), &moved.radial, &moved.length);
-          combine(cur, moved, &rp);
-          foe_part(xm.tail<2>(), &moved.radial, &moved.length);
-          combine(cur, moved, &rm);
+      // Gauss-Newton system of the Huber loss (IRLS weights) with the closed-form gradient of
+      // each residual (RadialResidual) at the current rotation R0, x's rotation part being 0.
+      const Eigen::Matrix3d KRt = K * R0.transpose();
+      // The 15 distinct entries of H (upper triangle, row by row) and g, summed in scalars.
+      double hs[15] = {}, gs[5] = {};
+      const double huber = options.refinement_huber_px;
+      for (size_t k = 0; k < num; ++k) {
+        const double rk = r(static_cast<Eigen::Index>(k));
+        double j[5];
+        RadialGradient(KRt, bearing.ux[k], bearing.uy[k], bearing.uz[k], cur.radial[k].x(),
+                       cur.radial[k].y(), cur.length[k], cur.d[k].x(), cur.d[k].y(), rk, j);
+        const double a = std::abs(rk);
+        const double wk = a <= huber ? 1.0 : huber / a;
+        for (int p = 0, e = 0; p < 5; ++p) {
+          const double wj = wk * j[p];
+          gs[p] += wj * rk;
+          for (int q = p; q < 5; ++q, ++e) hs[e] += wj * j[q];
         }
-        J.col(j) = (rp - rm) / (2.0 * steps[j]);
       }
-      // IRLS weights of the Huber loss.
-      w.resize(r.size());
-      for (Eigen::Index k = 0; k < r.size(); ++k) {
-        const double a = std::abs(r(k));
-        w(k) = a <= options.refinement_huber_px ? 1.0 : options.refinement_huber_px / a;
+      Eigen::Matrix<double, 5, 5> H;
+      Eigen::Matrix<double, 5, 1> g;
+      for (int p = 0, e = 0; p < 5; ++p) {
+        g(p) = gs[p];
+        for (int q = p; q < 5; ++q, ++e) H(p, q) = H(q, p) = hs[e];
       }
-      const Eigen::Matrix<double, 5, 5> H = J.transpose() * w.asDiagonal() * J;
-      const Eigen::Matrix<double, 5, 1> g = J.transpose() * (w.array() * r.array()).matrix();
       H_last = H;
       bool improved = false;
       for (int tries = 0; tries < 6 && !improved; ++tries) {
@@ -267,7 +309,10 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
         evaluate(x_try, &tried);
         const double c_try = cost(tried.r);
         if (c_try < c) {
+          // Re-based: the rotation moves into R0, so the next linearisation is again at 0.
+          R0 = rotation_of(x_try);
           x = x_try;
+          x.head<3>().setZero();
           std::swap(cur, tried);
           improved = (c - c_try) > 1e-12 * c;
           c = c_try;
@@ -282,10 +327,7 @@ void RefineJointly(const Eigen::Matrix3d& K, const Eigen::Matrix3d& K_inv,
     const Eigen::VectorXd& r = cur.r;
     const Eigen::Vector2d foe = x.tail<2>();
     if ((foe - *m.foe).norm() <= options.max_refinement_shift_px && foe.allFinite()) {
-      const double angle = x.head<3>().norm();
-      if (angle > 0) {
-        m.R = Eigen::AngleAxisd(angle, x.head<3>() / angle).toRotationMatrix() * R0;
-      }
+      m.R = R0;
       m.foe = foe;
       const Eigen::Vector3d d = K_inv * foe.homogeneous();
       m.direction = (m.reversing ? -d : d).normalized();

@@ -113,8 +113,20 @@ struct DerotationInput {
 // p1_k.homogeneous()), bit for bit: Eigen 3.4's order for K * (R^T u) (R^T u and K's rows 0
 // and 1 summed left to right, K's row 2 right to left) and for q.head<2>() / q.z() - p0, without
 // fused multiply-adds (tested). Four vectors at a time with AVX2 where the CPU has it
-// (use_avx2). RefineJointly's residuals evaluate it a dozen times per iteration.
+// (use_avx2). RefineJointly evaluates it once or twice per iteration (each step tried).
 void DerotateMany(const Eigen::Matrix3d& K, const Eigen::Matrix3d& R, const DerotationInput& in,
                   std::vector<Eigen::Vector2d>* d, bool use_avx2 = true);
+
+// The joint refinement's residual of one vector and its gradient, in closed form: the signed
+// distance (pixels) of the de-rotated end point d + p0, d = Derotate(K, K^-1, R, p1) - p0, from
+// the line through p0 and the FOE, scaled by max(|p0 - foe|, 20) / |p0 - foe| (the floor keeps
+// vectors next to the FOE, whose radial direction is undefined, from dominating):
+//   r = ((p0 - foe) x d) / max(|p0 - foe|, 20).
+// Gradient (*jacobian) with respect to a rotation increment w applied on the left, R ->
+// exp(w) R (radians, at w = 0), then the FOE (pixels). KRt = K R^T; `bearing` = K^-1 p1
+// (homogeneous); `d` the de-rotated flow at R. Tested against central differences.
+double RadialResidual(const Eigen::Matrix3d& KRt, const Eigen::Vector3d& bearing,
+                      const Eigen::Vector2d& p0, const Eigen::Vector2d& d,
+                      const Eigen::Vector2d& foe, Eigen::Matrix<double, 1, 5>* jacobian);
 
 }  // namespace foeground

@@ -126,6 +126,49 @@ TEST(EgoMotion, DerotateRemovesRotation) {
               1e-9);
 }
 
+// RadialResidual's closed-form gradient against central differences of the residual itself
+// (de-rotating with Derotate), for vectors near and far from the FOE (both sides of the 20 px
+// floor) and rotations small and large. Steps 1e-6 rad / 1e-4 px: the differences' truncation
+// error is ~1e-12 relative, their rounding ~1e-16 / 1e-6 = 1e-10, so 1e-6 relative is ample.
+TEST(EgoMotion, RadialResidualGradientMatchesCentralDifferences) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::uniform_real_distribution<double> px(0.0, 1280.0);
+  const Eigen::Matrix3d K = TestK(), K_inv = K.inverse();
+  for (int trial = 0; trial < 200; ++trial) {
+    const double angle = trial % 2 == 0 ? 0.01 * g(rng) : 0.2 * g(rng);
+    const Eigen::Matrix3d R =
+        Eigen::AngleAxisd(angle, Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized())
+            .toRotationMatrix();
+    const Eigen::Vector2d foe(640 + 30 * g(rng), 360 + 30 * g(rng));
+    const Eigen::Vector2d p0 = trial % 4 == 1 ? foe + Eigen::Vector2d(5 * g(rng), 5 * g(rng))
+                                              : Eigen::Vector2d(px(rng), px(rng) * 0.5625);
+    const Eigen::Vector2d p1 = p0 + Eigen::Vector2d(8 * g(rng), 8 * g(rng));
+    const Eigen::Vector3d u = K_inv * p1.homogeneous();
+    auto residual = [&](const Eigen::Matrix<double, 5, 1>& v) {
+      const Eigen::Vector3d w = v.head<3>();
+      const Eigen::Matrix3d Rv =
+          w.norm() > 0 ? Eigen::Matrix3d(Eigen::AngleAxisd(w.norm(), w / w.norm()) * R) : R;
+      const Eigen::Vector2d d = Derotate(K, K_inv, Rv, p1) - p0;
+      return RadialResidual(K * Rv.transpose(), u, p0, d, v.tail<2>(), nullptr);
+    };
+    Eigen::Matrix<double, 5, 1> x0;
+    x0 << 0, 0, 0, foe.x(), foe.y();
+    Eigen::Matrix<double, 1, 5> J;
+    const double r = RadialResidual(K * R.transpose(), u, p0, Derotate(K, K_inv, R, p1) - p0,
+                                    foe, &J);
+    EXPECT_DOUBLE_EQ(r, residual(x0));
+    const double steps[5] = {1e-6, 1e-6, 1e-6, 1e-4, 1e-4};
+    for (int j = 0; j < 5; ++j) {
+      Eigen::Matrix<double, 5, 1> xp = x0, xm = x0;
+      xp(j) += steps[j];
+      xm(j) -= steps[j];
+      const double numeric = (residual(xp) - residual(xm)) / (2 * steps[j]);
+      EXPECT_NEAR(J(j), numeric, 1e-6 * (1.0 + std::abs(numeric))) << "trial " << trial << " j " << j;
+    }
+  }
+}
+
 TEST(EgoMotion, TooFewPointsFailsWithReason) {
   const EgoMotion m = EstimateEgoMotion(TestK(), {{1, 2}}, {{1, 3}}, EgoMotionOptions());
   EXPECT_FALSE(m.success);
