@@ -9,6 +9,7 @@
 #include <immintrin.h>
 #endif
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <Eigen/SVD>
 
@@ -161,6 +162,17 @@ Eigen::Matrix3d KabschRotation(const std::vector<Eigen::Vector3d>& b0,
   return svd.matrixU() * D * svd.matrixV().transpose();
 }
 
+bool TwoPointRotation(const Eigen::Vector3d& a1, const Eigen::Vector3d& a2,
+                      const Eigen::Vector3d& b1, const Eigen::Vector3d& b2, Eigen::Matrix3d* R) {
+  const Eigen::Vector3d ap = a1 + a2, am = a1 - a2, bp = b1 + b2, bm = b1 - b2;
+  const double nap = ap.norm(), nam = am.norm(), nbp = bp.norm(), nbm = bm.norm();
+  constexpr double kMin = 1e-9;
+  if (!(nap > kMin && nam > kMin && nbp > kMin && nbm > kMin)) return false;
+  const Eigen::Vector3d ea = ap / nap, fa = am / nam, eb = bp / nbp, fb = bm / nbm;
+  *R = eb * ea.transpose() + fb * fa.transpose() + eb.cross(fb) * ea.cross(fa).transpose();
+  return true;
+}
+
 RotationEstimate EstimateRotation(const std::vector<Eigen::Vector3d>& b0,
                                   const std::vector<Eigen::Vector3d>& b1,
                                   const RotationEstimatorOptions& options) {
@@ -191,8 +203,11 @@ RotationEstimate EstimateRotation(const std::vector<Eigen::Vector3d>& b0,
     const int i = static_cast<int>(rng() % n);
     const int j = static_cast<int>(rng() % n);
     if (i == j || std::abs(u0[i].dot(u0[j])) > 0.99999) continue;  // too close: ill-posed
-    const int pair[2] = {i, j};  // not a vector: no allocation per hypothesis
-    const Eigen::Matrix3d R = KabschRotation(u0, u1, pair, 2);
+    Eigen::Matrix3d R;
+    if (!TwoPointRotation(u0[i], u0[j], u1[i], u1[j], &R)) {
+      const int pair[2] = {i, j};  // not a vector: no allocation per hypothesis
+      R = KabschRotation(u0, u1, pair, 2);
+    }
     // Only a hypothesis with more inliers than the best replaces it: counted in full (with its
     // indices) only then.
     const int need = static_cast<int>(best.size()) + 1;

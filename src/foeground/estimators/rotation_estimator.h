@@ -61,6 +61,15 @@ int CountRotationInliers(const BearingPairs& pairs, const Eigen::Matrix3d& R, do
 Eigen::Matrix3d KabschRotation(const std::vector<Eigen::Vector3d>& b0,
                                const std::vector<Eigen::Vector3d>& b1,
                                const std::vector<int>& indices);
+// The least-squares rotation of two unit-bearing pairs, b_k ~ R a_k, in closed form: the same
+// rotation as KabschRotation of the pair (to rounding; tested). With a+- = a1 +- a2 (orthogonal
+// for unit a1, a2) and likewise b+-, H = sum b_k a_k^T = (b+ a+^T + b- a-^T) / 2 has the SVD
+// U = [b+ b- b+ x b-] (normalised), V = [a+ a- a+ x a-], so Kabsch's U V^T is three outer
+// products: no iterative SVD in the RANSAC loop. The bearings must be unit vectors and not
+// (anti)parallel; returns false, R untouched, when a+- or b+- is too short to normalise.
+bool TwoPointRotation(const Eigen::Vector3d& a1, const Eigen::Vector3d& a2,
+                      const Eigen::Vector3d& b1, const Eigen::Vector3d& b2, Eigen::Matrix3d* R);
+
 // The same over indices[0, count): the RANSAC loop's two-point samples, without a vector.
 Eigen::Matrix3d KabschRotation(const std::vector<Eigen::Vector3d>& b0,
                                const std::vector<Eigen::Vector3d>& b1, const int* indices,

@@ -96,5 +96,38 @@ TEST(RotationEstimator, InlierCountIsEigensBitForBit) {
   }
 }
 
+// The closed form is Kabsch's rotation of the pair: random pairs, both at wide and at narrow
+// angles (~0.06 degrees apart; the RANSAC rejects pairs closer than 0.26), with noise so that
+// the two angles differ. The rotation about the pair's bisector is fixed by a1 - a2 alone, to
+// ~eps / |a1 - a2|^2 by either method (measured up to 1.2e-8 at ~1e-3 rad apart): tolerance
+// 1e-12 + 1e-14 / |a1 - a2|^2.
+TEST(RotationEstimator, TwoPointRotationIsKabschOfThePair) {
+  std::mt19937 rng(21);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Eigen::Matrix3d R_true =
+        Eigen::AngleAxisd(0.3 * g(rng), Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized())
+            .toRotationMatrix();
+    const Eigen::Vector3d a1 = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
+    const double spread = trial % 2 == 0 ? 1.0 : 1e-3;
+    const Eigen::Vector3d a2 = (a1 + spread * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
+    const Eigen::Vector3d b1 =
+        (R_true * a1 + 1e-4 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
+    const Eigen::Vector3d b2 =
+        (R_true * a2 + 1e-4 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
+    Eigen::Matrix3d R;
+    ASSERT_TRUE(TwoPointRotation(a1, a2, b1, b2, &R));
+    const std::vector<Eigen::Vector3d> b0v = {a1, a2}, b1v = {b1, b2};
+    const Eigen::Matrix3d K = KabschRotation(b0v, b1v, std::vector<int>{0, 1});
+    EXPECT_LT((R - K).norm(), 1e-12 + 1e-14 / (a1 - a2).squaredNorm()) << trial;
+    EXPECT_LT((R.transpose() * R - Eigen::Matrix3d::Identity()).norm(), 1e-11) << trial;
+    EXPECT_NEAR(R.determinant(), 1.0, 1e-12) << trial;
+  }
+  Eigen::Matrix3d R = Eigen::Matrix3d::Zero();
+  const Eigen::Vector3d x = Eigen::Vector3d::UnitX();
+  EXPECT_FALSE(TwoPointRotation(x, x, x, x, &R));
+  EXPECT_TRUE(R.isZero());
+}
+
 }  // namespace
 }  // namespace foeground
