@@ -119,7 +119,7 @@ void DerotateMany(const Eigen::Matrix3d& K, const Eigen::Matrix3d& R, const Dero
 
 // The joint refinement's residual of one vector and its gradient, in closed form: the signed
 // distance (pixels) of the de-rotated end point d + p0, d = Derotate(K, K^-1, R, p1) - p0, from
-// the line through p0 and the FOE, scaled by max(|p0 - foe|, 20) / |p0 - foe| (the floor keeps
+// the line through p0 and the FOE, times |p0 - foe| / max(|p0 - foe|, 20) (the floor keeps
 // vectors next to the FOE, whose radial direction is undefined, from dominating):
 //   r = ((p0 - foe) x d) / max(|p0 - foe|, 20).
 // Gradient (*jacobian) with respect to a rotation increment w applied on the left, R ->
