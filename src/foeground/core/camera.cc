@@ -69,33 +69,62 @@ cv::Mat Camera::CvDistortion() const {
   return cv::Mat(distortion, true).reshape(1, 1);
 }
 
+namespace {
+
+// K and the distortion coefficients as OpenCV arguments without a heap block: the matrix in a
+// Matx on the stack, the coefficients as a header over the camera's own vector (they are only
+// read). CvCameraMatrix / CvDistortion allocate and copy, which the undistortion, called a few
+// dozen times a frame, did ~90 times a frame (heaptrack, session 40).
+cv::Matx33d CameraMatx(const Eigen::Matrix3d& K) {
+  return cv::Matx33d(K(0, 0), K(0, 1), K(0, 2), K(1, 0), K(1, 1), K(1, 2), K(2, 0), K(2, 1),
+                     K(2, 2));
+}
+
+cv::Mat DistortionHeader(const std::vector<double>& d) {
+  return cv::Mat(1, static_cast<int>(d.size()), CV_64F, const_cast<double*>(d.data()));
+}
+
+// Iterative undistortion; more iterations than OpenCV's default 5 because strong barrel
+// distortion (k1 ~ -0.37 on KITTI raw) converges slowly at the image corners.
+const cv::TermCriteria kUndistortCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20,
+                                          1e-6);
+
+}  // namespace
+
 std::vector<Eigen::Vector2d> Camera::UndistortPixels(
     const std::vector<Eigen::Vector2d>& pixels) const {
   if (!HasDistortion() || pixels.empty()) return pixels;
   std::vector<cv::Point2d> in(pixels.size()), out;
   for (size_t i = 0; i < pixels.size(); ++i) in[i] = {pixels[i].x(), pixels[i].y()};
-  const cv::Mat k = CvCameraMatrix();
-  // Iterative undistortion; more iterations than OpenCV's default 5 because strong barrel
-  // distortion (k1 ~ -0.37 on KITTI raw) converges slowly at the image corners.
-  cv::undistortPoints(in, out, k, CvDistortion(), cv::noArray(), k,
-                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 1e-6));
+  const cv::Matx33d k = CameraMatx(K);
+  cv::undistortPoints(in, out, k, DistortionHeader(distortion), cv::noArray(), k,
+                      kUndistortCriteria);
   std::vector<Eigen::Vector2d> result(out.size());
   for (size_t i = 0; i < out.size(); ++i) result[i] = {out[i].x, out[i].y};
   return result;
 }
 
 Eigen::Vector2d Camera::UndistortPixel(const Eigen::Vector2d& pixel) const {
-  return UndistortPixels({pixel}).front();
+  if (!HasDistortion()) return pixel;
+  // One point in and out through headers over the stack: the same computation as
+  // UndistortPixels({pixel}), without its vectors.
+  cv::Point2d in(pixel.x(), pixel.y()), out;
+  cv::Mat in_mat(1, 1, CV_64FC2, &in), out_mat(1, 1, CV_64FC2, &out);
+  const cv::Matx33d k = CameraMatx(K);
+  cv::undistortPoints(in_mat, out_mat, k, DistortionHeader(distortion), cv::noArray(), k,
+                      kUndistortCriteria);
+  return {out.x, out.y};
 }
 
 Eigen::Vector2d Camera::DistortPixel(const Eigen::Vector2d& ideal) const {
   if (!HasDistortion()) return ideal;
   const Eigen::Vector3d ray = Backproject(ideal);
-  std::vector<cv::Point3d> obj{{ray.x(), ray.y(), 1.0}};
-  std::vector<cv::Point2d> img;
-  cv::projectPoints(obj, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), CvCameraMatrix(), CvDistortion(),
-                    img);
-  return {img[0].x, img[0].y};
+  cv::Point3d obj(ray.x(), ray.y(), 1.0);
+  cv::Point2d img;
+  cv::Mat obj_mat(1, 1, CV_64FC3, &obj), img_mat(1, 1, CV_64FC2, &img);
+  cv::projectPoints(obj_mat, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), CameraMatx(K),
+                    DistortionHeader(distortion), img_mat);
+  return {img.x, img.y};
 }
 
 Eigen::Vector3d Camera::Backproject(const Eigen::Vector2d& ideal) const {
