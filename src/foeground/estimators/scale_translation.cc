@@ -28,8 +28,13 @@ ScaleTranslationReport FitScaleTranslation(const std::vector<Eigen::Vector2d>& a
   if (static_cast<int>(a.size()) < options.min_points) return report;
   std::vector<size_t> set(a.size());
   for (size_t i = 0; i < set.size(); ++i) set[i] = i;
-  std::vector<double> residuals;
+  // Sized once for the whole set: the rounds only shrink it (no reallocation per round or per
+  // kept point; the median works on a copy in `sorted`, which nth_element reorders).
+  std::vector<double> residuals, sorted;
   std::vector<size_t> kept;
+  residuals.reserve(a.size());
+  sorted.reserve(a.size());
+  kept.reserve(a.size());
   for (int round = 0; round < options.rounds; ++round) {
     Eigen::Vector2d ma = Eigen::Vector2d::Zero(), mb = Eigen::Vector2d::Zero();
     for (size_t i : set) {
@@ -50,7 +55,8 @@ ScaleTranslationReport FitScaleTranslation(const std::vector<Eigen::Vector2d>& a
     for (size_t k = 0; k < set.size(); ++k) {
       residuals[k] = (report.scale * a[set[k]] + report.translation - b[set[k]]).norm();
     }
-    report.median_residual_px = Median(residuals);
+    sorted.assign(residuals.begin(), residuals.end());
+    report.median_residual_px = MedianInPlace(&sorted);
     const double limit = options.trim_factor * report.median_residual_px + options.trim_floor_px;
     kept.clear();
     for (size_t k = 0; k < set.size(); ++k) {
